@@ -1,0 +1,221 @@
+"""Recordings: frames of unlabeled 3-D marker observations, and their hidden ground truth.
+
+In memory a recording is a :class:`Recording`. Marker-array layout, checked where data
+comes in (:func:`Recording.__post_init__`):
+
+* ``points``: (N, 3) float64, metres, the observations of all frames concatenated;
+  every row is finite (missing markers are simply absent, not NaN).
+* ``offsets``: (T + 1,) int64, non-decreasing, ``offsets[0] == 0`` and
+  ``offsets[-1] == N``; frame t is ``points[offsets[t]:offsets[t + 1]]``, an unordered
+  set of variable size.
+
+On disk (``.npz``, :func:`save_recording` / :func:`load_recording`) the same arrays are
+stored under the same names, plus ``rate`` (Hz), ``name``, ``meta`` (a JSON string of
+provenance: source, dataset, seed, simulator settings), ``format`` (version) and, when the
+ground truth is known, ``truth_*`` arrays mirroring the fields of :class:`GroundTruth`.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from bonebench.errors import RecordingError
+
+FORMAT_VERSION = 1
+
+__all__ = [
+    "FORMAT_VERSION",
+    "GroundTruth",
+    "Recording",
+    "load_recording",
+    "read_recording",
+    "save_recording",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class GroundTruth:
+    """What the tracker must not see, kept beside a recording for scoring.
+
+    ``labels`` (N,) gives the true marker of every observation (an index into
+    ``marker_names``), -1 for ghosts and other non-body points. The remaining fields are
+    known only for synthetic recordings: the true skeleton (template name, per-segment
+    ``lengths`` and ``widths``), the true poses (``root`` (T, 3), ``quaternions``
+    (T, n_bodies, 4)), the segment each marker sits on, and the "manually chosen" start
+    frame.
+    """
+
+    labels: np.ndarray
+    marker_names: tuple[str, ...]
+    template: str | None = None
+    lengths: np.ndarray | None = None
+    widths: np.ndarray | None = None
+    root: np.ndarray | None = None
+    quaternions: np.ndarray | None = None
+    marker_segment: np.ndarray | None = None
+    manual_start_frame: int | None = None
+
+    def skeleton(self):
+        """The true :class:`tracker.template.Skeleton`, or None when it is unknown."""
+        if self.template is None or self.lengths is None:
+            return None
+        from tracker.template import Skeleton, load_template
+
+        return Skeleton(load_template(self.template), self.lengths.copy(), self.widths.copy())
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """Unlabeled marker observations of one take (layout in the module docstring)."""
+
+    points: np.ndarray
+    offsets: np.ndarray
+    rate: float
+    name: str = ""
+    meta: dict = field(default_factory=dict)
+    truth: GroundTruth | None = None
+
+    def __post_init__(self):
+        pts, off = self.points, self.offsets
+        where = self.name or "recording"
+        if pts.ndim != 2 or pts.shape[1] != 3 or pts.dtype != np.float64:
+            raise RecordingError(f"{where}: points must be (N, 3) float64, got {pts.shape} {pts.dtype}")
+        if off.ndim != 1 or off.size < 1 or off[0] != 0 or off[-1] != len(pts):
+            raise RecordingError(
+                f"{where}: offsets must run from 0 to the number of points ({len(pts)})"
+            )
+        if np.any(np.diff(off) < 0):
+            raise RecordingError(f"{where}: offsets must not decrease")
+        if not np.all(np.isfinite(pts)):
+            raise RecordingError(f"{where}: points contain NaN or infinity; drop missing markers")
+        if not (np.isfinite(self.rate) and self.rate > 0):
+            raise RecordingError(f"{where}: frame rate must be positive, got {self.rate}")
+        if self.truth is not None and len(self.truth.labels) != len(pts):
+            raise RecordingError(f"{where}: {len(self.truth.labels)} labels for {len(pts)} points")
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.offsets) - 1
+
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @property
+    def duration(self) -> float:
+        return self.n_frames / self.rate
+
+    def frame(self, t: int) -> np.ndarray:
+        """Observations of frame ``t``, (n_t, 3)."""
+        return self.points[self.offsets[t] : self.offsets[t + 1]]
+
+    def frame_labels(self, t: int) -> np.ndarray:
+        """True marker index of every observation in frame ``t`` (needs ground truth)."""
+        if self.truth is None:
+            raise RecordingError(f"{self.name}: no ground truth")
+        return self.truth.labels[self.offsets[t] : self.offsets[t + 1]]
+
+    def counts(self) -> np.ndarray:
+        """Number of observations in each frame."""
+        return np.diff(self.offsets)
+
+    @classmethod
+    def from_frames(cls, frames, rate: float, **kwargs) -> Recording:
+        """Build from a list of (n_t, 3) arrays."""
+        counts = np.array([len(f) for f in frames], dtype=np.int64)
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        pts = np.concatenate([np.asarray(f, dtype=np.float64).reshape(-1, 3) for f in frames])
+        return cls(np.ascontiguousarray(pts), offsets, float(rate), **kwargs)
+
+
+_TRUTH_ARRAYS = ("lengths", "widths", "root", "quaternions", "marker_segment")
+
+
+def save_recording(rec: Recording, path: str | Path) -> Path:
+    """Write ``rec`` as a compressed ``.npz`` (format in the module docstring)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {
+        "format": np.int64(FORMAT_VERSION),
+        "points": rec.points,
+        "offsets": rec.offsets,
+        "rate": np.float64(rec.rate),
+        "name": np.str_(rec.name),
+        "meta": np.str_(json.dumps(rec.meta, sort_keys=True)),
+    }
+    t = rec.truth
+    if t is not None:
+        arrays["truth_labels"] = t.labels.astype(np.int32)
+        arrays["truth_marker_names"] = np.array(t.marker_names, dtype=np.str_)
+        arrays["truth_template"] = np.str_(t.template or "")
+        arrays["truth_manual_start_frame"] = np.int64(
+            -1 if t.manual_start_frame is None else t.manual_start_frame
+        )
+        for key in _TRUTH_ARRAYS:
+            value = getattr(t, key)
+            if value is not None:
+                arrays[f"truth_{key}"] = value
+    tmp = path.with_name(path.name + ".part")
+    with open(tmp, "wb") as fh:  # write then rename: an interrupted save leaves no half file
+        np.savez_compressed(fh, **arrays)
+    tmp.replace(path)
+    return path
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read a recording written by :func:`save_recording`; errors name the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(f"{path}: no such recording file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise RecordingError(f"{path}: not a readable bonebench recording (.npz): {exc}") from None
+    missing = [k for k in ("format", "points", "offsets", "rate") if k not in data]
+    if missing:
+        raise RecordingError(f"{path}: not a bonebench recording, missing {', '.join(missing)}")
+    if int(data["format"]) > FORMAT_VERSION:
+        raise RecordingError(
+            f"{path}: recording format {int(data['format'])} is newer than this bonebench "
+            f"reads ({FORMAT_VERSION}); upgrade bonebench"
+        )
+    truth = None
+    if "truth_labels" in data:
+        manual = int(data.get("truth_manual_start_frame", -1))
+        truth = GroundTruth(
+            labels=data["truth_labels"].astype(np.int64),
+            marker_names=tuple(str(s) for s in data["truth_marker_names"]),
+            template=str(data.get("truth_template", "")) or None,
+            manual_start_frame=None if manual < 0 else manual,
+            **{k: data.get(f"truth_{k}") for k in _TRUTH_ARRAYS},
+        )
+    try:
+        return Recording(
+            points=data["points"].astype(np.float64),
+            offsets=data["offsets"].astype(np.int64),
+            rate=float(data["rate"]),
+            name=str(data.get("name", path.stem)),
+            meta=json.loads(str(data.get("meta", "{}"))),
+            truth=truth,
+        )
+    except RecordingError as exc:
+        raise RecordingError(f"{path}: {exc}") from None
+
+
+def read_recording(path: str | Path, **kwargs) -> Recording:
+    """Read a recording by its suffix: ``.npz`` (ours) or ``.c3d`` (see :mod:`tracker.c3d`)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".npz":
+        return load_recording(path)
+    if suffix == ".c3d":
+        from tracker.c3d import read_c3d
+
+        return read_c3d(path, **kwargs)
+    raise RecordingError(f"{path}: unknown recording type {suffix!r} (expected .npz or .c3d)")
