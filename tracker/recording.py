@@ -84,7 +84,9 @@ class Recording:
         pts, off = self.points, self.offsets
         where = self.name or "recording"
         if pts.ndim != 2 or pts.shape[1] != 3 or pts.dtype != np.float64:
-            raise RecordingError(f"{where}: points must be (N, 3) float64, got {pts.shape} {pts.dtype}")
+            raise RecordingError(
+                f"{where}: points must be (N, 3) float64, got {pts.shape} {pts.dtype}"
+            )
         if off.ndim != 1 or off.size < 1 or off[0] != 0 or off[-1] != len(pts):
             raise RecordingError(
                 f"{where}: offsets must run from 0 to the number of points ({len(pts)})"

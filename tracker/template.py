@@ -206,7 +206,7 @@ class Template:
                 f"({', '.join(self.parameter_names)}), got {b.size}"
             )
         bad = [
-            f"{n}={v!r}"
+            f"{n}={float(v)}"
             for n, v in zip(self.parameter_names, b, strict=True)
             if not np.isfinite(v) or v <= 0
         ]
@@ -221,7 +221,10 @@ class Template:
         k = len(self.groups)
         b = np.empty(2 * k)
         for g, members in enumerate(self._group_members):
-            for values, off, what in ((skeleton.lengths, 0, "length"), (skeleton.widths, k, "width")):
+            for values, off, what in (
+                (skeleton.lengths, 0, "length"),
+                (skeleton.widths, k, "width"),
+            ):
                 v = values[members]
                 if np.ptp(v) > _TOL * max(1.0, abs(v[0])):
                     raise ValueError(
