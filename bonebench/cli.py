@@ -12,32 +12,27 @@ import sys
 
 from bonebench.errors import BonebenchError
 
+ARTIFACT_SWITCHES = ("noise", "soft_tissue", "drift", "occlusion", "dropouts", "ghosts")
+
 
 def _simulate(args) -> int:
+    from tracker.datasets import ARTIFACTS
     from tracker.simulate import DATASETS, simulate_dataset
 
     names = list(DATASETS) if args.dataset == "all" else [args.dataset]
+    switched_off = [a for a in ARTIFACT_SWITCHES if getattr(args, f"no_{a}")]
     for name in names:
         paths = simulate_dataset(
             name,
             args.out,
             profile=args.profile,
             seed=args.seed,
-            artifacts=_artifact_overrides(args),
+            artifacts=ARTIFACTS.without(*switched_off),
             progress=not args.quiet,
         )
         if not args.quiet:
             print(f"{name}: {len(paths)} recordings in {paths[0].parent}")
     return 0
-
-
-def _artifact_overrides(args) -> dict:
-    out = {}
-    for flag in ("noise", "soft_tissue", "drift", "occlusion", "dropouts", "ghosts"):
-        value = getattr(args, f"no_{flag}")
-        if value:
-            out[flag] = False
-    return out
 
 
 def _show(args) -> int:
@@ -75,8 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
     p.add_argument("--out", default="results/recordings", help="output folder")
     p.add_argument("--quiet", action="store_true")
-    for flag in ("noise", "soft-tissue", "drift", "occlusion", "dropouts", "ghosts"):
-        p.add_argument(f"--no-{flag}", action="store_true", help=f"switch {flag} off")
+    for flag in ARTIFACT_SWITCHES:
+        p.add_argument(f"--no-{flag.replace('_', '-')}", action="store_true", help=f"no {flag}")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("show", help="draw one frame of a recording as a PNG")

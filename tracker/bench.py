@@ -1,0 +1,92 @@
+"""Speed benchmarks of the tracker stage (``bonebench bench ...``, ``make bench``).
+
+Figures, not assertions: machines here are shared and noisy, so README reports what these
+print and tests never time anything. Each benchmark warms up (numba compiles on first
+call) and reports the median of several repeats on one core.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+__all__ = ["run_benchmark"]
+
+
+def _median_time(fn, repeats: int) -> float:
+    fn()  # warm-up: compilation and caches
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def bench_kinematics() -> dict:
+    """Forward kinematics of the sheep (20 segments, 18 bodies): one call per frame, as in
+    the tracker's inner loop, and a batch of frames, as in the simulator."""
+    from scipy.spatial.transform import Rotation
+
+    from tracker import kernels
+    from tracker.kinematics import forward_kinematics
+    from tracker.template import load_template
+
+    sk = load_template("sheep").skeleton()
+    tpl = sk.template
+    n = 6000
+    q = Rotation.random(n * tpl.n_bodies, random_state=0).as_quat(scalar_first=True)
+    q = q.reshape(n, tpl.n_bodies, 4)
+    root = np.zeros((n, 3))
+    bones = tpl.directions * sk.lengths[:, None]
+    rot = np.empty((tpl.n_bodies, 3, 3))
+    start = np.empty((tpl.n_segments, 3))
+    end = np.empty_like(start)
+    parent, body = tpl.parent_index, tpl.body_of_segment
+
+    def per_frame():
+        for t in range(n):
+            kernels.forward_kinematics(root[t], q[t], parent, body, bones, rot, start, end)
+
+    single = _median_time(per_frame, 5)
+    batch = _median_time(lambda: forward_kinematics(sk, root, q), 5)
+    return {
+        "benchmark": "kinematics",
+        "body": "sheep",
+        "frames": n,
+        "per_frame_calls_frames_per_s": round(n / single),
+        "per_frame_call_us": round(1e6 * single / n, 2),
+        "batch_frames_per_s": round(n / batch),
+        **_machine(),
+    }
+
+
+def bench_simulate() -> dict:
+    """Seconds to simulate one default-profile recording (about 20 s at 100 Hz) per body."""
+    from tracker.simulate import simulate_recording
+
+    out = {"benchmark": "simulate", "profile": "default"}
+    for ds in ("sheep", "male"):
+        seconds = _median_time(lambda ds=ds: simulate_recording(ds, 0, "default", 0), 3)
+        out[f"{ds}_seconds_per_recording"] = round(seconds, 3)
+    return {**out, **_machine()}
+
+
+def _machine() -> dict:
+    return {
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+    }
+
+
+BENCHMARKS = {"kinematics": bench_kinematics, "simulate": bench_simulate}
+
+
+def run_benchmark(name: str) -> dict:
+    if name not in BENCHMARKS:
+        raise ValueError(f"unknown benchmark {name!r}; known: {', '.join(BENCHMARKS)}")
+    return BENCHMARKS[name]()
