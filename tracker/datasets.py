@@ -85,7 +85,7 @@ DATASETS: dict[str, Dataset] = {
 }
 
 PROFILES: dict[str, Profile] = {
-    "full": Profile("full", {"sheep": 9, "female": 9, "male": 8, "tiny": 2}, 62.0, (9.0, 11.0)),
+    "full": Profile("full", {"sheep": 9, "female": 9, "male": 8, "tiny": 2}, 62.0, (7.5, 9.5)),
     "default": Profile(
         "default", {"sheep": 4, "female": 4, "male": 4, "tiny": 2}, 20.0, (4.0, 6.0)
     ),

@@ -199,7 +199,7 @@ def _quadruped_angles(speed, yaw_rate, env, dt):
     bend = np.clip(0.35 * np.degrees(yaw_rate), -20.0, 20.0)
     put("thorax", x=3.0 * moving * np.sin(4 * np.pi * phase), zz=bend)
     graze = env["graze"]
-    put("neck", y=75.0 * graze - 10.0 * (1 - graze) * moving, zz=0.3 * bend)
+    put("neck", y=105.0 * graze - 10.0 * (1 - graze) * moving, zz=0.3 * bend)
     put("head", y=30.0 * graze)
     roll = 2.5 * moving * np.sin(2 * np.pi * phase)
     pitch = np.zeros_like(speed)
