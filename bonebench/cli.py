@@ -77,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("show", help="draw one frame of a recording as a PNG")
     p.add_argument("recording", help=".npz or .c3d file")
     p.add_argument("--frame", type=int, default=None, help="frame index (default: middle)")
-    p.add_argument("--out", default=None, help="PNG path (default: beside the recording)")
+    p.add_argument("--out", default=None, help="PNG path (default: <name>_frame<N>.png here)")
     p.set_defaults(func=_show)
 
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
