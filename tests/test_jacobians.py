@@ -67,7 +67,7 @@ def test_marker_jacobian_matches_finite_differences():
     rot, start, _ = _fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
     kernels.marker_normal_equations(
-        root, start, rot, arr.body, arr.body_seg, arr.anc, seg, off, pairs, z, h, g
+        root, start, rot, arr.body, arr.body_seg, arr.anc, seg, off, pairs, z, 0.0, h, g
     )
     jac = _numeric_jacobian(
         lambda dx: _residuals(arr, *_moved(arr, root, quats, dx), seg, off, z), arr.dof
@@ -143,8 +143,9 @@ def test_pose_solve_recovers_a_known_pose():
         off,
         np.arange(len(seg), dtype=np.int64),
         z,
-        6,
+        8,
         1e-9,
+        0.02,
         rot2,
         start2,
         end2,

@@ -298,28 +298,45 @@ def marker_positions(start, rot, body, mk_seg, mk_off, out):
 
 
 @njit(cache=True)
+def _violation(rv, lim, e):
+    """Per-axis excess of rotation vector rv over its (3, 2) limits into e; sum of squares."""
+    total = 0.0
+    for i in range(3):
+        e[i] = 0.0
+        if rv[i] > lim[i, 1]:
+            e[i] = rv[i] - lim[i, 1]
+        elif rv[i] < lim[i, 0]:
+            e[i] = rv[i] - lim[i, 0]
+        total += e[i] * e[i]
+    return total
+
+
+@njit(cache=True)
 def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
     """Quadratic joint-limit cost l(C_t) (rotation vector outside its range), and its
     Gauss-Newton terms added into h and g when ``accumulate``."""
     rv = np.empty(3)
+    alt = np.empty(3)
     jl = np.empty((3, 3))
     a = np.empty((3, 3))
     e = np.empty(3)
     cost = 0.0
     for b in range(1, quats.shape[0]):
         quat_log(quats[b], rv)
-        active = False
-        for i in range(3):
-            e[i] = 0.0
-            if rv[i] > limits[b, i, 1]:
-                e[i] = rv[i] - limits[b, i, 1]
-                active = True
-            elif rv[i] < limits[b, i, 0]:
-                e[i] = rv[i] - limits[b, i, 0]
-                active = True
-        if not active:
+        viol = _violation(rv, limits[b], e)
+        th = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
+        if viol > 0.0 and th > 0.5 * np.pi:
+            # near half a turn the same rotation is also (th - 2 pi) about the same axis:
+            # measure the limits on whichever branch lies nearer the allowed box
+            k = 1.0 - 2.0 * np.pi / th
+            for i in range(3):
+                alt[i] = k * rv[i]
+            if _violation(alt, limits[b], a[0]) < viol:
+                rv[:] = alt
+                viol = _violation(rv, limits[b], e)
+        if viol == 0.0:
             continue
-        cost += weight * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        cost += weight * viol
         if not accumulate:
             continue
         left_jacobian_inverse(rv, jl)
@@ -340,9 +357,10 @@ def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
 
 @njit(cache=True)
 def marker_normal_equations(
-    root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, h, g
+    root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, huber, h, g
 ):
-    """Sum of squared residuals p_k(C) - z of the associated pairs, and J^T J, J^T r.
+    """Sum of squared residuals p_k(C) - z of the associated pairs, and J^T W J, J^T W r
+    with Huber weights W (threshold ``huber`` metres; 0 for plain least squares).
 
     A marker on body b moves with the root translation and the rotations of b and its
     ancestors a: d p = dx + sum_a dw_a x (p - c_a), c_a the joint of a. Blocks are filled
@@ -362,7 +380,12 @@ def marker_normal_equations(
         for i in range(3):
             p[i] = start[s, i] + r[i, 0] * o[0] + r[i, 1] * o[1] + r[i, 2] * o[2]
         rx, ry, rz = p[0] - pair_z[n, 0], p[1] - pair_z[n, 1], p[2] - pair_z[n, 2]
-        cost += rx * rx + ry * ry + rz * rz
+        r2 = rx * rx + ry * ry + rz * rz
+        cost += r2
+        w = 1.0
+        if huber > 0.0 and r2 > huber * huber:
+            w = huber / np.sqrt(r2)
+        rx, ry, rz = w * rx, w * ry, w * rz
         m = 0
         while m < depth and anc[b, m] >= 0:
             _joint_centre(anc[b, m], root, start, body_seg, c)
@@ -371,9 +394,9 @@ def marker_normal_equations(
         g[0] += rx
         g[1] += ry
         g[2] += rz
-        h[0, 0] += 1.0
-        h[1, 1] += 1.0
-        h[2, 2] += 1.0
+        h[0, 0] += w
+        h[1, 1] += w
+        h[2, 2] += w
         for i in range(m):
             oi = 3 + 3 * anc[b, i]
             vx, vy, vz = v[i, 0], v[i, 1], v[i, 2]
@@ -382,20 +405,20 @@ def marker_normal_equations(
             g[oi + 1] += vz * rx - vx * rz
             g[oi + 2] += vx * ry - vy * rx
             # translation-rotation block: J_t^T J_a = -[v]x
-            h[0, oi + 1] += vz
-            h[0, oi + 2] -= vy
-            h[1, oi] -= vz
-            h[1, oi + 2] += vx
-            h[2, oi] += vy
-            h[2, oi + 1] -= vx
+            h[0, oi + 1] += w * vz
+            h[0, oi + 2] -= w * vy
+            h[1, oi] -= w * vz
+            h[1, oi + 2] += w * vx
+            h[2, oi] += w * vy
+            h[2, oi + 1] -= w * vx
             for j in range(m):
                 oj = 3 + 3 * anc[b, j]
                 # J_a^T J_b = (v_a . v_b) I - v_b v_a^T
                 dot = vx * v[j, 0] + vy * v[j, 1] + vz * v[j, 2]
                 for x in range(3):
                     for y in range(3):
-                        h[oi + x, oj + y] -= v[j, x] * v[i, y]
-                    h[oi + x, oj + x] += dot
+                        h[oi + x, oj + y] -= w * v[j, x] * v[i, y]
+                    h[oi + x, oj + x] += w * dot
     # mirror the translation-rotation blocks
     for i in range(3):
         for j in range(3, h.shape[0]):
@@ -404,53 +427,88 @@ def marker_normal_equations(
 
 
 @njit(cache=True)
+def _step_scale(dx):
+    """Shrink a step so no body turns more than 0.3 rad and the root moves at most 0.1 m."""
+    worst = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2) / 0.1
+    for b in range(3, dx.shape[0], 3):
+        worst = max(worst, np.sqrt(dx[b] ** 2 + dx[b + 1] ** 2 + dx[b + 2] ** 2) / 0.3)
+    return 1.0 if worst <= 1.0 else 1.0 / worst
+
+
+@njit(cache=True)
+def marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, huber):
+    """Robust (Huber) cost of the marker residuals, for accepting or rejecting a step."""
+    cost = 0.0
+    for n in range(pair_mk.shape[0]):
+        k = pair_mk[n]
+        s = mk_seg[k]
+        r = rot[body[s]]
+        o = mk_off[k]
+        r2 = 0.0
+        for i in range(3):
+            d = start[s, i] + r[i, 0] * o[0] + r[i, 1] * o[1] + r[i, 2] * o[2] - pair_z[n, i]
+            r2 += d * d
+        if huber > 0.0 and r2 > huber * huber:
+            cost += 2.0 * huber * np.sqrt(r2) - huber * huber
+        else:
+            cost += r2
+    return cost
+
+
+@njit(cache=True)
 def solve_pose(
-    root,
-    quats,
-    parent,
-    body,
-    bones,
-    body_seg,
-    body_parent,
-    anc,
-    limits,
-    limit_weight,
-    mk_seg,
-    mk_off,
-    pair_mk,
-    pair_z,
-    n_iter,
-    damping,
-    rot,
-    start,
-    end,
-):
-    """Gauss-Newton with fixed damping on f-hat (marker residuals + l(C_t)); updates root
-    and quats in place and returns f-hat at the final configuration."""
+    root, quats, parent, body, bones, body_seg, body_parent, anc, limits, limit_weight,
+    mk_seg, mk_off, pair_mk, pair_z, n_iter, damping, huber, rot, start, end,
+):  # fmt: skip
+    """Levenberg-Marquardt on the marker residuals (Huber-weighted) plus l(C_t): a step is
+    taken only if it lowers the cost, else the damping grows. Updates root and quats in
+    place and returns f-hat (plain squared residuals plus l(C_t)) at the result."""
     n = 3 + 3 * quats.shape[0]
     h = np.empty((n, n))
+    h0 = np.empty((n, n))
     g = np.empty(n)
+    g0 = np.empty(n)
     dx = np.empty(n)
-    for _ in range(n_iter):
-        forward_kinematics(root, quats, parent, body, bones, rot, start, end)
-        h[:, :] = 0.0
-        g[:] = 0.0
-        marker_normal_equations(
-            root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, h, g
-        )
-        limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, True)
-        for i in range(n):
-            h[i, i] += damping
-            g[i] = -g[i]
-        cholesky_solve(h, g, dx)
-        apply_increment(root, quats, rot, body_parent, dx, 1.0)
+    t_root = np.empty(3)
+    t_quats = np.empty_like(quats)
+    lam = damping
     forward_kinematics(root, quats, parent, body, bones, rot, start, end)
-    h[:, :] = 0.0
-    g[:] = 0.0
-    cost = marker_normal_equations(
-        root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, h, g
-    )
-    return cost + limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, False)
+    cost = marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, huber)
+    cost += limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, False)
+    for _ in range(n_iter):
+        h0[:, :] = 0.0
+        g0[:] = 0.0
+        marker_normal_equations(
+            root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, huber, h0, g0
+        )
+        limit_cost(quats, rot, body_parent, limits, limit_weight, h0, g0, True)
+        accepted = False
+        for _attempt in range(5):
+            h[:, :] = h0
+            for i in range(n):
+                h[i, i] += lam
+                g[i] = -g0[i]
+            cholesky_solve(h, g, dx)
+            t_root[:] = root
+            t_quats[:, :] = quats
+            apply_increment(t_root, t_quats, rot, body_parent, dx, _step_scale(dx))
+            forward_kinematics(t_root, t_quats, parent, body, bones, rot, start, end)
+            trial = marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, huber)
+            trial += limit_cost(t_quats, rot, body_parent, limits, limit_weight, h, g, False)
+            if trial <= cost:
+                root[:] = t_root
+                quats[:, :] = t_quats
+                cost = trial
+                lam = max(damping, lam / 4.0)
+                accepted = True
+                break
+            lam *= 10.0
+            forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+        if not accepted:
+            break
+    forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+    plain = marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, 0.0)
+    return plain + limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, False)
 
 
 # ----- cylinders: Eq. 7 and the start-frame fit -----------------------------------------
@@ -502,77 +560,82 @@ def best_surface(z, start, end, widths):
 
 
 @njit(cache=True)
-def fit_cloud(
-    root,
-    quats,
-    parent,
-    body,
-    bones,
-    widths,
-    body_seg,
-    body_parent,
-    anc,
-    limits,
-    limit_weight,
-    prior_weight,
-    obs,
-    n_iter,
-    damping,
-    scale,
-    rot,
-    start,
-    end,
-):
-    """Fit a pose to an unlabeled cloud: robust Gauss-Newton on the distance of every
-    observation to the best-fitting cylinder surface, with joint limits and a weak pull of
-    every joint towards rest. Updates root and quats in place; returns the robust cost."""
-    n = 3 + 3 * quats.shape[0]
+def cloud_normal_equations(
+    obs, use, root, start, end, rot, widths, body, body_seg, anc, scale, weight, h, g, accumulate
+):  # fmt: skip
+    """Robust cost of unlabeled observations against their best-fitting cylinder surface,
+    rho(d - W) = scale^2 log(1 + ((d - W) / scale)^2), times ``weight``; with
+    ``accumulate``, its Gauss-Newton terms (IRLS weights) are added into h and g.
+    Moving a bone rigidly moves its closest point q: d(d) = -n . (dx + sum_a dw_a x (q - c_a))."""
+    n = h.shape[0]
     depth = anc.shape[1]
-    h = np.empty((n, n))
-    g = np.empty(n)
-    dx = np.empty(n)
     jac = np.empty(n)
     q = np.empty(3)
     c = np.empty(3)
     nrm = np.empty(3)
+    cost = 0.0
+    for i in range(obs.shape[0]):
+        if not use[i]:
+            continue
+        s, _ = best_surface(obs[i], start, end, widths)
+        d = closest_on_bone(obs[i], start[s], end[s], q)
+        r = d - widths[s]
+        cost += weight * scale * scale * np.log1p((r / scale) ** 2)
+        if not accumulate or d < 1e-9:
+            continue
+        w = weight / (1.0 + (r / scale) ** 2)
+        for k in range(3):
+            nrm[k] = (obs[i, k] - q[k]) / d
+        jac[:] = 0.0
+        jac[0], jac[1], jac[2] = -nrm[0], -nrm[1], -nrm[2]
+        b = body[s]
+        m = 0
+        while m < depth and anc[b, m] >= 0:
+            a = anc[b, m]
+            _joint_centre(a, root, start, body_seg, c)
+            wx, wy, wz = q[0] - c[0], q[1] - c[1], q[2] - c[2]
+            o = 3 + 3 * a  # -(w x n)
+            jac[o] = -(wy * nrm[2] - wz * nrm[1])
+            jac[o + 1] = -(wz * nrm[0] - wx * nrm[2])
+            jac[o + 2] = -(wx * nrm[1] - wy * nrm[0])
+            m += 1
+        for x in range(n):
+            if jac[x] == 0.0:
+                continue
+            g[x] += w * jac[x] * r
+            for y in range(n):
+                h[x, y] += w * jac[x] * jac[y]
+    return cost
+
+
+@njit(cache=True)
+def fit_cloud(
+    root, quats, parent, body, bones, widths, body_seg, body_parent, anc, limits, limit_weight,
+    prior_weight, obs, n_iter, damping, joint_damping, scale, rot, start, end,
+):  # fmt: skip
+    """Fit a pose to an unlabeled cloud: robust Gauss-Newton on the distance of every
+    observation to the best-fitting cylinder surface, with joint limits and a weak pull of
+    every joint towards rest. ``joint_damping`` (added for all but the root's six degrees of
+    freedom) can hold the joints still for a rigid fit. Updates root and quats in place;
+    returns the robust cost."""
+    n = 3 + 3 * quats.shape[0]
+    h = np.empty((n, n))
+    g = np.empty(n)
+    dx = np.empty(n)
     rv = np.empty(3)
     jl = np.empty((3, 3))
+    use = np.ones(obs.shape[0], dtype=np.bool_)
     cost = 0.0
     for it in range(n_iter + 1):
         forward_kinematics(root, quats, parent, body, bones, rot, start, end)
         h[:, :] = 0.0
         g[:] = 0.0
-        cost = 0.0
-        for i in range(obs.shape[0]):
-            s, _ = best_surface(obs[i], start, end, widths)
-            d = closest_on_bone(obs[i], start[s], end[s], q)
-            r = d - widths[s]
-            w = 1.0 / (1.0 + (r / scale) ** 2)
-            cost += scale * scale * np.log1p((r / scale) ** 2)
-            if it == n_iter or d < 1e-9:
-                continue
-            for k in range(3):
-                nrm[k] = (obs[i, k] - q[k]) / d
-            jac[:] = 0.0
-            jac[0], jac[1], jac[2] = -nrm[0], -nrm[1], -nrm[2]
-            b = body[s]
-            m = 0
-            while m < depth and anc[b, m] >= 0:
-                a = anc[b, m]
-                _joint_centre(a, root, start, body_seg, c)
-                wx, wy, wz = q[0] - c[0], q[1] - c[1], q[2] - c[2]
-                o = 3 + 3 * a  # -(w x n)
-                jac[o] = -(wy * nrm[2] - wz * nrm[1])
-                jac[o + 1] = -(wz * nrm[0] - wx * nrm[2])
-                jac[o + 2] = -(wx * nrm[1] - wy * nrm[0])
-                m += 1
-            for x in range(n):
-                if jac[x] == 0.0:
-                    continue
-                g[x] += w * jac[x] * r
-                for y in range(n):
-                    h[x, y] += w * jac[x] * jac[y]
-        if it == n_iter:
+        last = it == n_iter
+        cost = cloud_normal_equations(
+            obs, use, root, start, end, rot, widths, body, body_seg, anc, scale, 1.0, h, g,
+            not last,
+        )  # fmt: skip
+        if last:
             break
         limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, True)
         for b in range(1, quats.shape[0]):  # weak prior: joints near rest
@@ -588,7 +651,7 @@ def fit_cloud(
                         aik = jl[i, 0] * p[k, 0] + jl[i, 1] * p[k, 1] + jl[i, 2] * p[k, 2]
                         h[o + j, o + k] += prior_weight * aij * aik
         for i in range(n):
-            h[i, i] += damping
+            h[i, i] += damping if i < 6 else damping + joint_damping
             g[i] = -g[i]
         cholesky_solve(h, g, dx)
         step = 0.0
@@ -596,3 +659,208 @@ def fit_cloud(
             step = max(step, abs(dx[i]))
         apply_increment(root, quats, rot, body_parent, dx, min(1.0, 0.3 / max(step, 1e-12)))
     return cost
+
+
+@njit(cache=True)
+def refit_pose(
+    root, quats, parent, body, bones, widths, body_seg, body_parent, anc, limits, limit_weight,
+    mk_seg, mk_off, pair_mk, pair_z, huber, obs, free, cloud_weight, scale, n_iter, damping,
+    rot, start, end,
+):  # fmt: skip
+    """Levenberg-Marquardt on the labeled markers' residuals plus ``cloud_weight`` times the
+    cylinder-surface distance of the unlabeled observations (``free``): pulls a limb that
+    lost its markers back into the points that nothing explains, so they can be re-acquired."""
+    n = 3 + 3 * quats.shape[0]
+    h = np.empty((n, n))
+    h0 = np.empty((n, n))
+    g = np.empty(n)
+    g0 = np.empty(n)
+    dx = np.empty(n)
+    t_root = np.empty(3)
+    t_quats = np.empty_like(quats)
+    lam = damping
+
+    def total(r_, q_):
+        forward_kinematics(r_, q_, parent, body, bones, rot, start, end)
+        c = marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, huber)
+        c += limit_cost(q_, rot, body_parent, limits, limit_weight, h, g, False)
+        return c + cloud_normal_equations(
+            obs, free, r_, start, end, rot, widths, body, body_seg, anc, scale, cloud_weight,
+            h, g, False,
+        )  # fmt: skip
+
+    cost = total(root, quats)
+    for _ in range(n_iter):
+        forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+        h0[:, :] = 0.0
+        g0[:] = 0.0
+        marker_normal_equations(
+            root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, huber, h0, g0
+        )
+        limit_cost(quats, rot, body_parent, limits, limit_weight, h0, g0, True)
+        cloud_normal_equations(
+            obs, free, root, start, end, rot, widths, body, body_seg, anc, scale, cloud_weight,
+            h0, g0, True,
+        )  # fmt: skip
+        accepted = False
+        for _attempt in range(5):
+            h[:, :] = h0
+            for i in range(n):
+                h[i, i] += lam
+                g[i] = -g0[i]
+            cholesky_solve(h, g, dx)
+            t_root[:] = root
+            t_quats[:, :] = quats
+            forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+            apply_increment(t_root, t_quats, rot, body_parent, dx, _step_scale(dx))
+            trial = total(t_root, t_quats)
+            if trial <= cost:
+                root[:] = t_root
+                quats[:, :] = t_quats
+                cost = trial
+                lam = max(damping, lam / 4.0)
+                accepted = True
+                break
+            lam *= 10.0
+        if not accepted:
+            break
+    forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+    return cost
+
+
+# ----- marker bookkeeping after each frame's solve ----------------------------------------
+FREE, TENTATIVE, CONFIRMED = 0, 1, 2
+
+
+@njit(cache=True)
+def on_skin(offset, bone, width, pull, out):
+    """Move a marker offset a share ``pull`` of the way onto its bone's cylinder (radius =
+    muscle width): markers sit on the skin (paper, Section IV), so the skeleton settles
+    inside the cloud rather than wherever the start frame put it."""
+    ln = np.sqrt(bone[0] ** 2 + bone[1] ** 2 + bone[2] ** 2)
+    along = (offset[0] * bone[0] + offset[1] * bone[1] + offset[2] * bone[2]) / ln
+    rad = np.empty(3)
+    for i in range(3):
+        rad[i] = offset[i] - along * bone[i] / ln
+    r = np.sqrt(rad[0] ** 2 + rad[1] ** 2 + rad[2] ** 2)
+    f = 1.0 if (pull <= 0.0 or r < 1e-9) else 1.0 - pull + pull * width / r
+    for i in range(3):
+        out[i] = along * bone[i] / ln + rad[i] * f
+
+
+@njit(cache=True)
+def _local(z, origin, r, out):
+    for i in range(3):
+        out[i] = (
+            r[0, i] * (z[0] - origin[0])
+            + r[1, i] * (z[1] - origin[1])
+            + r[2, i] * (z[2] - origin[2])
+        )
+
+
+@njit(cache=True)
+def _free_slot(mk_state, mk_last, t, recycle_after):
+    """A free slot, else the confirmed marker lost longest (beyond ``recycle_after``)."""
+    best, best_last = -1, t - recycle_after
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == FREE:
+            return k
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == CONFIRMED and mk_last[k] < best_last:
+            best, best_last = k, mk_last[k]
+    return best
+
+
+@njit(cache=True)
+def update_markers(
+    t, obs, pair_obs, pair_mk, body, bones, widths, start, end, rot, mk_seg, mk_off, mk_state,
+    mk_hits, mk_last, mk_alt, mk_alt_n, mk_id, n_ids, offset_rate, skin_pull, confirm_hits,
+    switch_margin, switch_frames, surface_tolerance, clearance, recycle_after, pred,
+):  # fmt: skip
+    """After the solve of frame t: offsets follow the skin, a marker moves to another
+    segment when that one keeps fitting it better (Schubert et al. 2015), markers never
+    confirmed are dropped, and points that lie on a cylinder surface, clear of every
+    labeled point, become new (tentative) markers. Returns the next free marker id."""
+    local = np.empty(3)
+    for n in range(pair_obs.shape[0]):
+        i, k = pair_obs[n], pair_mk[n]
+        s = mk_seg[k]
+        z = obs[i]
+        _local(z, start[s], rot[body[s]], local)
+        rate = offset_rate if mk_state[k] == CONFIRMED else 0.5
+        for x in range(3):
+            local[x] = mk_off[k, x] + rate * (local[x] - mk_off[k, x])
+        on_skin(local, bones[s], widths[s], skin_pull, mk_off[k])
+        mk_hits[k] += 1
+        mk_last[k] = t
+        if mk_state[k] == TENTATIVE and mk_hits[k] >= confirm_hits:
+            mk_state[k] = CONFIRMED
+        best, err = best_surface(z, start, end, widths)
+        own = abs(point_segment_distance(z, start[s], end[s]) - widths[s])
+        if best != s and own - err > switch_margin:
+            if mk_alt[k] == best:
+                mk_alt_n[k] += 1
+            else:
+                mk_alt[k] = best
+                mk_alt_n[k] = 1
+            if mk_alt_n[k] >= switch_frames:
+                mk_seg[k] = best
+                _local(z, start[best], rot[body[best]], mk_off[k])
+                mk_alt_n[k] = 0
+        elif mk_alt_n[k] > 0:
+            mk_alt_n[k] -= 1
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == TENTATIVE and mk_last[k] < t - 5:
+            mk_state[k] = FREE
+            mk_seg[k] = -1
+
+    taken = np.zeros(obs.shape[0], dtype=np.bool_)
+    for n in range(pair_obs.shape[0]):
+        taken[pair_obs[n]] = True
+    marker_positions(start, rot, body, mk_seg, mk_off, pred)
+    c2 = clearance * clearance
+    made = np.zeros(obs.shape[0], dtype=np.bool_)
+    for i in range(obs.shape[0]):
+        if taken[i]:
+            continue
+        z = obs[i]
+        clear = True
+        for j in range(obs.shape[0]):
+            if (taken[j] or made[j]) and j != i:
+                d = (obs[j, 0] - z[0]) ** 2 + (obs[j, 1] - z[1]) ** 2 + (obs[j, 2] - z[2]) ** 2
+                if d < c2:
+                    clear = False
+                    break
+        if clear:
+            for k in range(mk_seg.shape[0]):
+                if mk_seg[k] >= 0:
+                    d = (
+                        (pred[k, 0] - z[0]) ** 2
+                        + (pred[k, 1] - z[1]) ** 2
+                        + (pred[k, 2] - z[2]) ** 2
+                    )
+                    if d < c2:
+                        clear = False
+                        break
+        if not clear:
+            continue
+        s, err = best_surface(z, start, end, widths)
+        if err > surface_tolerance:
+            continue
+        slot = _free_slot(mk_state, mk_last, t, recycle_after)
+        if slot < 0:
+            break
+        mk_seg[slot] = s
+        mk_state[slot] = TENTATIVE
+        mk_hits[slot] = 1
+        mk_last[slot] = t
+        _local(z, start[s], rot[body[s]], local)
+        on_skin(local, bones[s], widths[s], 1.0 if skin_pull > 0.0 else 0.0, mk_off[slot])
+        for x in range(3):
+            pred[slot, x] = z[x]
+        mk_alt[slot] = -1
+        mk_alt_n[slot] = 0
+        mk_id[slot] = n_ids
+        n_ids += 1
+        made[i] = True
+    return n_ids

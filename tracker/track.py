@@ -1,0 +1,316 @@
+"""The skeleton tracker for unlabeled markers, and the loss of a skeleton (Eq. 3, Eq. 4).
+
+For bone parameters B (a :class:`~tracker.template.Skeleton`) the tracker:
+
+1. fits the skeleton into the unlabeled cloud of the start frame and attaches every point
+   that lies on a muscle cylinder to that segment as a marker (after Schubert et al. 2015;
+   :mod:`tracker.initialize`);
+2. per frame (after Meyer et al. 2014): predicts every marker from the configuration
+   extrapolated at constant velocity, associates observations to markers with the Hungarian
+   method and a gating distance (an observation too far from every prediction stays
+   unlabeled), solves C_t by Gauss-Newton on the squared marker residuals plus the
+   joint-limit cost l(C_t) (Eq. 3's f-hat), lets each marker's offset follow the skin,
+   moves a marker to another segment when that one keeps explaining it better, keeps lost
+   markers predicted so they are re-acquired when they reappear, and makes new markers
+   from points that keep appearing on a cylinder surface;
+3. scores every frame with f-hat, CY (Eq. 7), UO (share of unlabeled observations) and COV
+   (share of segments with no marker seen in the last second), and averages over a fixed
+   frame range: Eq. 4 is alpha . F, Eq. 3 is f-hat alone.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from tracker import kernels
+from tracker.initialize import initialize
+from tracker.model import SkeletonArrays
+from tracker.recording import Recording
+from tracker.template import Skeleton
+
+__all__ = ["ALPHA", "TrackResult", "TrackerSettings", "track"]
+
+# Weights of Eq. 4 over (f-hat, CY, UO, COV), set once for all bodies; see README
+# ("Choosing alpha") for how.
+ALPHA = (1.0, 1.0, 0.05, 0.05)
+OBJECTIVES = ("eq4", "eq3")
+TERMS = ("fhat", "cy", "uo", "cov")
+
+FREE, TENTATIVE, CONFIRMED = kernels.FREE, kernels.TENTATIVE, kernels.CONFIRMED
+MIN_PAIRS = 3
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Tuning of the tracker; the defaults are what every benchmark uses."""
+
+    gate: float = 0.05  # m, an observation farther from every prediction stays unlabeled
+    n_iter: int = 2  # Gauss-Newton iterations per frame
+    damping: float = 1e-4  # keeps unobserved joints where they were
+    huber: float = 0.02  # m, residuals beyond this weigh less in the pose solve
+    limit_weight: float = 10.0  # weight of l(C_t), per rad^2 outside the limits
+    offset_rate: float = 0.05  # how fast a marker's offset follows the skin
+    skin_pull: float = 0.05  # per frame, share of a marker's way back onto its cylinder
+    surface_tolerance: float = 0.025  # m from a cylinder surface to attach a new marker
+    clearance: float = 0.03  # m from any labeled point for a point to become a marker
+    confirm_hits: int = 3  # a new marker counts once it has been seen this often
+    attach_memory: float = 1.0  # s a segment stays covered after its marker was seen
+    switch_margin: float = 0.01  # m a segment must fit better by, to take a marker
+    switch_frames: int = 50  # frames it must keep fitting better
+    cy_cap: float = 0.1  # m, CY terms are capped at cy_cap^2 (a far ghost is one miss)
+    extra_markers: int = 4  # marker slots beyond the template's marker count
+    refit_every: int = 10  # frames between pulls of uncovered limbs into unlabeled points
+    refit_iterations: int = 4
+    cloud_weight: float = 1.0  # weight of unlabeled points' cylinder distance in that pull
+
+
+@dataclass
+class TrackResult:
+    """What :func:`track` returns. Per-frame arrays cover the whole recording; frames not
+    tracked (before the start frame) hold NaN configurations."""
+
+    root: np.ndarray  # (T, 3)
+    quaternions: np.ndarray  # (T, n_bodies, 4)
+    identities: np.ndarray  # (N,) marker id per observation, -1 unlabeled
+    terms: dict[str, np.ndarray]  # per-frame f-hat, CY, UO, COV over the scored range
+    loss: float
+    components: dict[str, float]  # mean of each term over the scored range
+    objective: str
+    alpha: tuple[float, ...]
+    start_frame: int
+    frame_range: tuple[int, int]
+    frames_tracked: int
+    cpu_time: float
+    n_markers: int
+    truth: dict = field(default_factory=dict)  # labeling accuracy, joint/root error
+
+    def summary(self) -> dict:
+        return {
+            "loss": self.loss,
+            "objective": self.objective,
+            **{f"mean_{k}": v for k, v in self.components.items()},
+            "start_frame": self.start_frame,
+            "frame_range": list(self.frame_range),
+            "frames_tracked": self.frames_tracked,
+            "cpu_time_s": round(self.cpu_time, 4),
+            "frames_per_s": round(self.frames_tracked / max(self.cpu_time, 1e-9), 1),
+            "markers": self.n_markers,
+            **self.truth,
+        }
+
+
+def _extrapolate(root1, q1, root0, q0, moving):
+    """Constant-velocity prediction of the next configuration; bodies not seen in the last
+    frame (``moving`` False) hold their pose relative to the parent instead of running on."""
+    root = 2.0 * root1 - root0
+    # q_pred = q1 * (q0^-1 * q1), per body
+    conj = q0 * np.array([1.0, -1.0, -1.0, -1.0])
+    delta = _qmul(conj, q1)
+    pred = _qmul(q1, delta)
+    pred[~moving] = q1[~moving]
+    return root, pred / np.linalg.norm(pred, axis=1, keepdims=True)
+
+
+def _qmul(a, b):
+    w1, x1, y1, z1 = a.T
+    w2, x2, y2, z2 = b.T
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=1,
+    )
+
+
+def track(
+    recording: Recording,
+    skeleton: Skeleton,
+    start_frame: int | None = None,
+    objective: str = "eq4",
+    frame_range: tuple[int, int] | None = None,
+    settings: TrackerSettings | None = None,
+    alpha: tuple[float, ...] = ALPHA,
+) -> TrackResult:
+    """Track ``recording`` with ``skeleton`` and score it.
+
+    ``start_frame`` defaults to the recording's manually chosen start frame when it has
+    one, else 0. ``frame_range`` (first, end) is the range scored, by default the whole
+    recording; it does not move with the start frame, and scored frames before the start
+    count as fully unlabeled and uncovered (paper, Section VI-B).
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    cfg = settings or TrackerSettings()
+    skeleton.template.check_parameters(skeleton.parameters())
+    n_t = recording.n_frames
+    if start_frame is None:
+        manual = recording.truth.manual_start_frame if recording.truth is not None else None
+        start_frame = manual or 0
+    if not 0 <= start_frame < max(n_t, 1):
+        raise ValueError(f"{recording.name}: start frame {start_frame} outside 0..{n_t - 1}")
+    first, end = frame_range or (0, n_t)
+    if not 0 <= first < end <= n_t:
+        raise ValueError(f"{recording.name}: frame range {(first, end)} outside 0..{n_t}")
+
+    cpu0 = time.process_time()
+    arr = SkeletonArrays.from_skeleton(skeleton)
+    state = _run(recording, skeleton, arr, start_frame, cfg)
+    cpu = time.process_time() - cpu0
+
+    terms = {k: v[first:end] for k, v in state["terms"].items()}
+    components = {k: float(np.mean(v)) if len(v) else 0.0 for k, v in terms.items()}
+    if objective == "eq4":
+        loss = float(sum(a * components[k] for a, k in zip(alpha, TERMS, strict=True)))
+    else:
+        loss = components["fhat"]
+    result = TrackResult(
+        root=state["root"],
+        quaternions=state["quats"],
+        identities=state["identities"],
+        terms=terms,
+        loss=loss,
+        components=components,
+        objective=objective,
+        alpha=tuple(alpha),
+        start_frame=int(start_frame),
+        frame_range=(int(first), int(end)),
+        frames_tracked=int(n_t - start_frame),
+        cpu_time=cpu,
+        n_markers=int(state["n_markers"]),
+    )
+    if recording.truth is not None:
+        from tracker.evaluate import truth_metrics
+
+        result.truth = truth_metrics(recording, skeleton, result)
+    return result
+
+
+def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings):
+    n_t, nb, ns = rec.n_frames, arr.n_bodies, arr.n_segments
+    cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
+    memory = max(1, int(round(cfg.attach_memory * rec.rate)))
+    roots = np.full((n_t, 3), np.nan)
+    quats_out = np.full((n_t, nb, 4), np.nan)
+    identities = np.full(rec.n_points, -1, dtype=np.int64)
+    terms = {k: np.zeros(n_t) for k in TERMS}
+    terms["uo"][:t0] = 1.0
+    terms["cov"][:t0] = 1.0
+    terms["cy"][:t0] = rec.counts()[:t0] * cfg.cy_cap**2
+
+    mk_seg = np.full(cap, -1, dtype=np.int64)
+    mk_off = np.zeros((cap, 3))
+    mk_state = np.zeros(cap, dtype=np.int64)
+    mk_hits = np.zeros(cap, dtype=np.int64)
+    mk_last = np.full(cap, -(10**9), dtype=np.int64)
+    mk_alt = np.full(cap, -1, dtype=np.int64)
+    mk_alt_n = np.zeros(cap, dtype=np.int64)
+    next_id = np.arange(cap, dtype=np.int64)  # slot -> public marker id
+    n_ids = cap
+
+    root, quats, seg0, off0 = initialize(arr, rec.frame(t0), cfg)
+    k = min(len(seg0), cap)
+    mk_seg[:k], mk_off[:k], mk_state[:k], mk_last[:k] = seg0[:k], off0[:k], CONFIRMED, t0
+    mk_hits[:k] = cfg.confirm_hits
+
+    rot = np.empty((nb, 3, 3))
+    start = np.empty((ns, 3))
+    end = np.empty((ns, 3))
+    pred = np.zeros((cap, 3))
+    prev_root, prev_quats = root.copy(), quats.copy()
+    gate2 = cfg.gate**2
+    last_refit = -(10**9)
+    recycle = int(2.0 * rec.rate)  # a marker lost this long may give its slot to a new one
+    moving = np.ones(nb, dtype=bool)
+    refit_memory = max(1, int(0.3 * rec.rate))
+    for t in range(t0, n_t):
+        obs = rec.frame(t)
+        p_root, p_quats = _extrapolate(root, quats, prev_root, prev_quats, moving)
+        prev_root, prev_quats = root, quats
+        root, quats = p_root, p_quats
+        kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
+        in_use = np.flatnonzero(mk_seg >= 0)
+        kernels.marker_positions(start, rot, arr.body, mk_seg, mk_off, pred)
+        pair_mk = np.zeros(0, dtype=np.int64)
+        pair_obs = np.zeros(0, dtype=np.int64)
+        if len(obs) and len(in_use):
+            d2 = ((obs[:, None, :] - pred[None, in_use, :]) ** 2).sum(axis=2)
+            rows, cols = linear_sum_assignment(np.minimum(d2, 1.0))
+            ok = d2[rows, cols] < gate2
+            pair_obs, pair_mk = rows[ok], in_use[cols[ok]]
+        fhat, pair_obs, pair_mk = _solve(
+            root, quats, obs, pair_obs, pair_mk, arr, mk_seg, mk_off, cfg, rot, start, end, pred
+        )
+        if len(pair_mk) < MIN_PAIRS:  # nothing to go on: hold still rather than drift
+            prev_root, prev_quats = root, quats
+        moving[:] = False
+        chains = arr.anc[arr.body[mk_seg[pair_mk]]]
+        moving[chains[chains >= 0]] = True
+        seen_lately = (mk_state == CONFIRMED) & (mk_last > t - refit_memory)
+        if t - last_refit >= cfg.refit_every and len(obs) > len(pair_obs):
+            lately = np.zeros(ns, dtype=bool)
+            lately[mk_seg[seen_lately]] = True
+            if not lately.all():
+                free = np.ones(len(obs), dtype=bool)
+                free[pair_obs] = False
+                kernels.refit_pose(
+                    root, quats, arr.parent, arr.body, arr.bones, arr.widths, arr.body_seg,
+                    arr.body_parent, arr.anc, arr.limits, cfg.limit_weight, mk_seg, mk_off,
+                    pair_mk, np.ascontiguousarray(obs[pair_obs]), cfg.huber, obs, free,
+                    cfg.cloud_weight, 0.03, cfg.refit_iterations, cfg.damping, rot, start, end,
+                )  # fmt: skip
+                last_refit = t
+        n_ids = kernels.update_markers(
+            t, obs, pair_obs, pair_mk, arr.body, arr.bones, arr.widths, start, end, rot, mk_seg,
+            mk_off, mk_state, mk_hits, mk_last, mk_alt, mk_alt_n, next_id, n_ids,
+            cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin,
+            cfg.switch_frames, cfg.surface_tolerance, cfg.clearance, recycle, pred,
+        )  # fmt: skip
+        labeled = np.zeros(len(obs), dtype=bool)
+        conf = mk_state[pair_mk] == CONFIRMED
+        labeled[pair_obs[conf]] = True
+        base = rec.offsets[t]
+        identities[base + pair_obs[conf]] = next_id[pair_mk[conf]]
+        terms["fhat"][t] = fhat
+        terms["cy"][t] = kernels.cylinder_error(obs, start, end, arr.widths, cfg.cy_cap)
+        terms["uo"][t] = 1.0 - labeled.mean() if len(obs) else 0.0
+        recent = (mk_state == CONFIRMED) & (mk_last > t - memory)
+        covered = np.zeros(ns, dtype=bool)
+        covered[mk_seg[recent]] = True
+        terms["cov"][t] = 1.0 - covered.mean()
+        roots[t], quats_out[t] = root, quats
+    return {
+        "root": roots,
+        "quats": quats_out,
+        "identities": identities,
+        "terms": terms,
+        "n_markers": n_ids,
+    }
+
+
+def _solve(root, quats, obs, pair_obs, pair_mk, arr, mk_seg, mk_off, cfg, rot, start, end, pred):
+    """Solve C_t; pairs whose residual exceeds the gate afterwards were wrong
+    associations: they are dropped and C_t is solved again without them."""
+    fhat = 0.0
+    for _ in range(2):
+        r0, q0 = root.copy(), quats.copy()
+        fhat = kernels.solve_pose(
+            root, quats, arr.parent, arr.body, arr.bones, arr.body_seg, arr.body_parent,
+            arr.anc, arr.limits, cfg.limit_weight, mk_seg, mk_off, pair_mk,
+            np.ascontiguousarray(obs[pair_obs]), cfg.n_iter, cfg.damping, cfg.huber, rot, start,
+            end,
+        )  # fmt: skip
+        kernels.marker_positions(start, rot, arr.body, mk_seg, mk_off, pred)
+        res2 = ((pred[pair_mk] - obs[pair_obs]) ** 2).sum(axis=1)
+        good = res2 < cfg.gate**2
+        if good.all():
+            break
+        pair_obs, pair_mk = pair_obs[good], pair_mk[good]
+        root[:], quats[:] = r0, q0
+    return fhat, pair_obs, pair_mk
