@@ -152,3 +152,20 @@ def test_pose_solve_recovers_a_known_pose():
     )
     assert cost < 1e-12
     np.testing.assert_allclose(start2, start, atol=1e-6)
+
+
+def test_tree_cholesky_solves_like_a_dense_solver():
+    _, arr, root, quats, rng = _setup(4)
+    seg, off = _markers(arr, rng, n=60)
+    z = rng.normal(0, 0.5, (len(seg), 3))
+    rot, start, _ = _fk(arr, root, quats)
+    h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
+    kernels.marker_normal_equations(
+        root, start, rot, arr.body, arr.body_seg, arr.anc, seg, off,
+        np.arange(len(seg), dtype=np.int64), z, 0.0, h, g,
+    )  # fmt: skip
+    h += 1e-3 * np.eye(arr.dof)
+    expect = np.linalg.solve(h, g)
+    out = np.empty(arr.dof)
+    kernels.tree_cholesky_solve(h.copy(), g.copy(), arr.anc, out)
+    np.testing.assert_allclose(out, expect, rtol=1e-8, atol=1e-10)

@@ -274,6 +274,104 @@ def cholesky_solve(h, g, out):
         out[i] = s / h[i, i]
 
 
+@njit(cache=True)
+def tree_cholesky_solve(h, g, anc, out):
+    """Solve h x = g where h has the tree's sparsity: block (a, b) is non-zero only when
+    body a is an ancestor of body b or the reverse; the root translation (first three
+    unknowns) couples with everything. Eliminating leaves first creates no fill-in, so the
+    cost is sum over bodies of depth^2 3x3 blocks instead of a dense (3 + 3 n)^3 / 6.
+    h (its lower blocks) is overwritten by the factor."""
+    nb = anc.shape[0]
+    depth = anc.shape[1]
+    # node j: body j at 3 + 3 j, or the translation (j == nb) at 0; ancestors of body j are
+    # anc[j, 1:] followed by the translation.
+    chain = np.empty(depth + 1, dtype=np.int64)
+    y = np.empty(g.shape[0])
+    y[:] = g
+    for step in range(nb + 1):
+        j = nb - 1 - step  # bodies from the deepest index down, the translation (-1) last
+        oj = 0 if j < 0 else 3 + 3 * j
+        # 3x3 Cholesky of the diagonal block (lower, in place)
+        for c in range(3):
+            sdiag = h[oj + c, oj + c]
+            for k in range(c):
+                sdiag -= h[oj + c, oj + k] ** 2
+            sdiag = np.sqrt(max(sdiag, 1e-300))
+            h[oj + c, oj + c] = sdiag
+            for r in range(c + 1, 3):
+                v = h[oj + r, oj + c]
+                for k in range(c):
+                    v -= h[oj + r, oj + k] * h[oj + c, oj + k]
+                h[oj + r, oj + c] = v / sdiag
+        # ancestors of this node
+        m = 0
+        if j >= 0:
+            for q in range(1, depth):
+                if anc[j, q] < 0:
+                    break
+                chain[m] = 3 + 3 * anc[j, q]
+                m += 1
+            chain[m] = 0
+            m += 1
+        # L_aj = H_aj L_jj^-T  (rows of the ancestor block, solved against L_jj)
+        for q in range(m):
+            oa = chain[q]
+            for r in range(3):
+                for c in range(3):
+                    v = h[oa + r, oj + c]
+                    for k in range(c):
+                        v -= h[oa + r, oj + k] * h[oj + c, oj + k]
+                    h[oa + r, oj + c] = v / h[oj + c, oj + c]
+        # H_ba -= L_bj L_aj^T for ancestor pairs, a eliminated before b (stored at rows b)
+        for q in range(m):
+            oa = chain[q]
+            for p in range(q, m):
+                ob = chain[p]
+                for r in range(3):
+                    for c in range(3):
+                        if oa == ob and c > r:
+                            continue
+                        v = 0.0
+                        for k in range(3):
+                            v += h[ob + r, oj + k] * h[oa + c, oj + k]
+                        h[ob + r, oa + c] -= v
+        # forward substitution for this node: y_j = L_jj^-1 y_j; y_a -= L_aj y_j
+        for r in range(3):
+            v = y[oj + r]
+            for k in range(r):
+                v -= h[oj + r, oj + k] * y[oj + k]
+            y[oj + r] = v / h[oj + r, oj + r]
+        for q in range(m):
+            oa = chain[q]
+            for r in range(3):
+                for k in range(3):
+                    y[oa + r] -= h[oa + r, oj + k] * y[oj + k]
+    # back substitution, root first: x_j = L_jj^-T (y_j - sum_a L_aj^T x_a)
+    for jj in range(-1, nb):
+        oj = 0 if jj < 0 else 3 + 3 * jj
+        m = 0
+        if jj >= 0:
+            for q in range(1, depth):
+                if anc[jj, q] < 0:
+                    break
+                chain[m] = 3 + 3 * anc[jj, q]
+                m += 1
+            chain[m] = 0
+            m += 1
+        for r in range(3):
+            v = y[oj + r]
+            for q in range(m):
+                oa = chain[q]
+                for k in range(3):
+                    v -= h[oa + k, oj + r] * out[oa + k]
+            y[oj + r] = v
+        for r in range(2, -1, -1):
+            v = y[oj + r]
+            for k in range(r + 1, 3):
+                v -= h[oj + k, oj + r] * out[oj + k]
+            out[oj + r] = v / h[oj + r, oj + r]
+
+
 # ----- the tracker's pose solve (Gauss-Newton on marker residuals + joint limits) -------
 @njit(cache=True)
 def _joint_centre(b, root, start, body_seg, out):
@@ -488,7 +586,7 @@ def solve_pose(
             for i in range(n):
                 h[i, i] += lam
                 g[i] = -g0[i]
-            cholesky_solve(h, g, dx)
+            tree_cholesky_solve(h, g, anc, dx)
             t_root[:] = root
             t_quats[:, :] = quats
             apply_increment(t_root, t_quats, rot, body_parent, dx, _step_scale(dx))
@@ -653,7 +751,7 @@ def fit_cloud(
         for i in range(n):
             h[i, i] += damping if i < 6 else damping + joint_damping
             g[i] = -g[i]
-        cholesky_solve(h, g, dx)
+        tree_cholesky_solve(h, g, anc, dx)
         step = 0.0
         for i in range(n):
             step = max(step, abs(dx[i]))
@@ -708,7 +806,7 @@ def refit_pose(
             for i in range(n):
                 h[i, i] += lam
                 g[i] = -g0[i]
-            cholesky_solve(h, g, dx)
+            tree_cholesky_solve(h, g, anc, dx)
             t_root[:] = root
             t_quats[:, :] = quats
             forward_kinematics(root, quats, parent, body, bones, rot, start, end)
@@ -864,3 +962,145 @@ def update_markers(
         n_ids += 1
         made[i] = True
     return n_ids
+
+
+# ----- one frame of tracking: prediction, then everything after the assignment -----------
+@njit(cache=True)
+def predict_frame(root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, start, end, pred):
+    """Extrapolate C_t at constant velocity (bodies not seen last frame hold their pose
+    relative to the parent), predict every marker, and return the squared distances of
+    observations to the markers in use, (n_obs, n_in_use), with the slots in use."""
+    q = np.empty(4)
+    d = np.empty(4)
+    conj = np.empty(4)
+    for i in range(3):
+        r = 2.0 * root[i] - prev_root[i]
+        prev_root[i] = root[i]
+        root[i] = r
+    for b in range(quats.shape[0]):
+        if moving[b]:
+            conj[0] = prev_quats[b, 0]
+            conj[1], conj[2], conj[3] = -prev_quats[b, 1], -prev_quats[b, 2], -prev_quats[b, 3]
+            quat_multiply(conj, quats[b], d)
+            quat_multiply(quats[b], d, q)
+            n = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+        else:
+            q[:] = quats[b]
+            n = 1.0
+        for i in range(4):
+            prev_quats[b, i] = quats[b, i]
+            quats[b, i] = q[i] / n
+    forward_kinematics(root, quats, sk.parent, sk.body, sk.bones, rot, start, end)
+    marker_positions(start, rot, sk.body, mk.seg, mk.off, pred)
+    in_use = np.flatnonzero(mk.seg >= 0)
+    d2 = np.empty((obs.shape[0], in_use.shape[0]))
+    for i in range(obs.shape[0]):
+        for j in range(in_use.shape[0]):
+            k = in_use[j]
+            d2[i, j] = min(
+                1.0,
+                (obs[i, 0] - pred[k, 0]) ** 2
+                + (obs[i, 1] - pred[k, 1]) ** 2
+                + (obs[i, 2] - pred[k, 2]) ** 2,
+            )
+    return d2, in_use
+
+
+@njit(cache=True)
+def finish_frame(
+    t, obs, rows, cols, d2, in_use, root, quats, prev_root, prev_quats, moving, sk, mk, cfg,
+    rot, start, end, pred, base, identities, terms, state,
+):  # fmt: skip
+    """Everything after the Hungarian assignment of frame t: gate the pairs, solve C_t
+    (pairs still farther than the gate after the solve were wrong: solve again without
+    them), pull uncovered limbs into unlabeled points now and then, update the markers,
+    and write the frame's f-hat, CY, UO, COV and identities. ``state`` holds
+    [last refit frame, next marker id]."""
+    n_pairs = 0
+    for n in range(rows.shape[0]):
+        if d2[rows[n], cols[n]] < cfg.gate * cfg.gate:
+            n_pairs += 1
+    pair_obs = np.empty(n_pairs, dtype=np.int64)
+    pair_mk = np.empty(n_pairs, dtype=np.int64)
+    n_pairs = 0
+    for n in range(rows.shape[0]):
+        if d2[rows[n], cols[n]] < cfg.gate * cfg.gate:
+            pair_obs[n_pairs] = rows[n]
+            pair_mk[n_pairs] = in_use[cols[n]]
+            n_pairs += 1
+    r0 = root.copy()
+    q0 = quats.copy()
+    fhat = 0.0
+    for attempt in range(2):
+        pz = np.empty((pair_obs.shape[0], 3))
+        for n in range(pair_obs.shape[0]):
+            pz[n] = obs[pair_obs[n]]
+        fhat = solve_pose(
+            root, quats, sk.parent, sk.body, sk.bones, sk.body_seg, sk.body_parent, sk.anc,
+            sk.limits, cfg.limit_weight, mk.seg, mk.off, pair_mk, pz, cfg.n_iter, cfg.damping,
+            cfg.huber, rot, start, end,
+        )  # fmt: skip
+        marker_positions(start, rot, sk.body, mk.seg, mk.off, pred)
+        good = np.empty(pair_obs.shape[0], dtype=np.bool_)
+        for n in range(pair_obs.shape[0]):
+            k, i = pair_mk[n], pair_obs[n]
+            e = (pred[k, 0] - obs[i, 0]) ** 2 + (pred[k, 1] - obs[i, 1]) ** 2
+            good[n] = e + (pred[k, 2] - obs[i, 2]) ** 2 < cfg.gate * cfg.gate
+        if good.all() or attempt == 1:
+            if not good.all():
+                pair_obs, pair_mk = pair_obs[good], pair_mk[good]
+            break
+        pair_obs, pair_mk = pair_obs[good], pair_mk[good]
+        root[:] = r0
+        quats[:, :] = q0
+    if pair_mk.shape[0] < cfg.min_pairs:  # nothing to go on: hold still rather than drift
+        prev_root[:] = root
+        prev_quats[:, :] = quats
+    moving[:] = False
+    for n in range(pair_mk.shape[0]):
+        b = sk.body[mk.seg[pair_mk[n]]]
+        for m in range(sk.anc.shape[1]):
+            if sk.anc[b, m] < 0:
+                break
+            moving[sk.anc[b, m]] = True
+
+    ns = start.shape[0]
+    if t - state[0] >= cfg.refit_every and obs.shape[0] > pair_obs.shape[0]:
+        lately = np.zeros(ns, dtype=np.bool_)
+        for k in range(mk.seg.shape[0]):
+            if mk.state[k] == CONFIRMED and mk.last[k] > t - cfg.refit_memory:
+                lately[mk.seg[k]] = True
+        if not lately.all():
+            free = np.ones(obs.shape[0], dtype=np.bool_)
+            pz = np.empty((pair_obs.shape[0], 3))
+            for n in range(pair_obs.shape[0]):
+                free[pair_obs[n]] = False
+                pz[n] = obs[pair_obs[n]]
+            refit_pose(
+                root, quats, sk.parent, sk.body, sk.bones, sk.widths, sk.body_seg,
+                sk.body_parent, sk.anc, sk.limits, cfg.limit_weight, mk.seg, mk.off, pair_mk,
+                pz, cfg.huber, obs, free, cfg.cloud_weight, 0.03, cfg.refit_iterations,
+                cfg.damping, rot, start, end,
+            )  # fmt: skip
+            state[0] = t
+    state[1] = update_markers(
+        t, obs, pair_obs, pair_mk, sk.body, sk.bones, sk.widths, start, end, rot, mk.seg,
+        mk.off, mk.state, mk.hits, mk.last, mk.alt, mk.alt_n, mk.ids, state[1], cfg.offset_rate,
+        cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin, cfg.switch_frames,
+        cfg.surface_tolerance, cfg.clearance, cfg.recycle, pred,
+    )  # fmt: skip
+
+    labeled = 0
+    for n in range(pair_mk.shape[0]):
+        k = pair_mk[n]
+        if mk.state[k] == CONFIRMED:
+            identities[base + pair_obs[n]] = mk.ids[k]
+            labeled += 1
+    covered = np.zeros(ns, dtype=np.bool_)
+    for k in range(mk.seg.shape[0]):
+        if mk.state[k] == CONFIRMED and mk.last[k] > t - cfg.memory:
+            covered[mk.seg[k]] = True
+    terms[t, 0] = fhat
+    terms[t, 1] = cylinder_error(obs, start, end, sk.widths, cfg.cy_cap)
+    terms[t, 2] = 1.0 - labeled / obs.shape[0] if obs.shape[0] else 0.0
+    terms[t, 3] = 1.0 - covered.sum() / ns

@@ -5,6 +5,7 @@ Built once per skeleton; the tracker never walks Python objects inside its frame
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,6 +13,9 @@ import numpy as np
 from tracker.template import Skeleton
 
 __all__ = ["SkeletonArrays"]
+
+_FIELDS = ("parent", "body", "bones", "widths", "body_seg", "body_parent", "anc", "limits")
+KernelSkeleton = namedtuple("KernelSkeleton", _FIELDS)
 
 
 @dataclass(frozen=True)
@@ -29,6 +33,10 @@ class SkeletonArrays:
     body_parent: np.ndarray
     anc: np.ndarray
     limits: np.ndarray
+
+    def for_kernels(self) -> KernelSkeleton:
+        """The same arrays as a namedtuple, which compiled kernels take as one argument."""
+        return KernelSkeleton(*(getattr(self, f) for f in _FIELDS))
 
     @property
     def n_bodies(self) -> int:

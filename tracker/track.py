@@ -21,7 +21,8 @@ For bone parameters B (a :class:`~tracker.template.Skeleton`) the tracker:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from collections import namedtuple
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -103,32 +104,6 @@ class TrackResult:
         }
 
 
-def _extrapolate(root1, q1, root0, q0, moving):
-    """Constant-velocity prediction of the next configuration; bodies not seen in the last
-    frame (``moving`` False) hold their pose relative to the parent instead of running on."""
-    root = 2.0 * root1 - root0
-    # q_pred = q1 * (q0^-1 * q1), per body
-    conj = q0 * np.array([1.0, -1.0, -1.0, -1.0])
-    delta = _qmul(conj, q1)
-    pred = _qmul(q1, delta)
-    pred[~moving] = q1[~moving]
-    return root, pred / np.linalg.norm(pred, axis=1, keepdims=True)
-
-
-def _qmul(a, b):
-    w1, x1, y1, z1 = a.T
-    w2, x2, y2, z2 = b.T
-    return np.stack(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ],
-        axis=1,
-    )
-
-
 def track(
     recording: Recording,
     skeleton: Skeleton,
@@ -192,125 +167,77 @@ def track(
     return result
 
 
+MarkerState = namedtuple("MarkerState", "seg off state hits last alt alt_n ids")
+KernelSettings = namedtuple(
+    "KernelSettings",
+    "gate n_iter damping huber limit_weight offset_rate skin_pull surface_tolerance clearance "
+    "confirm_hits switch_margin switch_frames cy_cap refit_every refit_iterations cloud_weight "
+    "memory refit_memory recycle min_pairs",
+)
+
+
+def _kernel_settings(cfg: TrackerSettings, rate: float) -> KernelSettings:
+    frames = {
+        "memory": max(1, int(round(cfg.attach_memory * rate))),
+        "refit_memory": max(1, int(round(0.3 * rate))),
+        "recycle": int(2.0 * rate),  # a marker lost this long may give its slot to a new one
+        "min_pairs": MIN_PAIRS,
+    }
+    own = {f.name: getattr(cfg, f.name) for f in fields(cfg) if f.name in KernelSettings._fields}
+    return KernelSettings(**own, **frames)
+
+
 def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings):
+    """The frame loop: two compiled calls per frame around scipy's Hungarian method."""
     n_t, nb, ns = rec.n_frames, arr.n_bodies, arr.n_segments
     cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
-    memory = max(1, int(round(cfg.attach_memory * rec.rate)))
+    kcfg = _kernel_settings(cfg, rec.rate)
+    sk = arr.for_kernels()
     roots = np.full((n_t, 3), np.nan)
     quats_out = np.full((n_t, nb, 4), np.nan)
     identities = np.full(rec.n_points, -1, dtype=np.int64)
-    terms = {k: np.zeros(n_t) for k in TERMS}
-    terms["uo"][:t0] = 1.0
-    terms["cov"][:t0] = 1.0
-    terms["cy"][:t0] = rec.counts()[:t0] * cfg.cy_cap**2
+    terms = np.zeros((n_t, len(TERMS)))
+    terms[:t0, 1] = rec.counts()[:t0] * cfg.cy_cap**2
+    terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
 
-    mk_seg = np.full(cap, -1, dtype=np.int64)
-    mk_off = np.zeros((cap, 3))
-    mk_state = np.zeros(cap, dtype=np.int64)
-    mk_hits = np.zeros(cap, dtype=np.int64)
-    mk_last = np.full(cap, -(10**9), dtype=np.int64)
-    mk_alt = np.full(cap, -1, dtype=np.int64)
-    mk_alt_n = np.zeros(cap, dtype=np.int64)
-    next_id = np.arange(cap, dtype=np.int64)  # slot -> public marker id
-    n_ids = cap
-
+    mk = MarkerState(
+        seg=np.full(cap, -1, dtype=np.int64),
+        off=np.zeros((cap, 3)),
+        state=np.zeros(cap, dtype=np.int64),
+        hits=np.zeros(cap, dtype=np.int64),
+        last=np.full(cap, -(10**9), dtype=np.int64),
+        alt=np.full(cap, -1, dtype=np.int64),
+        alt_n=np.zeros(cap, dtype=np.int64),
+        ids=np.arange(cap, dtype=np.int64),  # slot -> public marker id
+    )
     root, quats, seg0, off0 = initialize(arr, rec.frame(t0), cfg)
     k = min(len(seg0), cap)
-    mk_seg[:k], mk_off[:k], mk_state[:k], mk_last[:k] = seg0[:k], off0[:k], CONFIRMED, t0
-    mk_hits[:k] = cfg.confirm_hits
+    mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t0
+    mk.hits[:k] = cfg.confirm_hits
 
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
     end = np.empty((ns, 3))
     pred = np.zeros((cap, 3))
     prev_root, prev_quats = root.copy(), quats.copy()
-    gate2 = cfg.gate**2
-    last_refit = -(10**9)
-    recycle = int(2.0 * rec.rate)  # a marker lost this long may give its slot to a new one
     moving = np.ones(nb, dtype=bool)
-    refit_memory = max(1, int(0.3 * rec.rate))
+    state = np.array([-(10**9), cap], dtype=np.int64)  # last refit frame, next marker id
+    points, offsets = rec.points, rec.offsets
     for t in range(t0, n_t):
-        obs = rec.frame(t)
-        p_root, p_quats = _extrapolate(root, quats, prev_root, prev_quats, moving)
-        prev_root, prev_quats = root, quats
-        root, quats = p_root, p_quats
-        kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
-        in_use = np.flatnonzero(mk_seg >= 0)
-        kernels.marker_positions(start, rot, arr.body, mk_seg, mk_off, pred)
-        pair_mk = np.zeros(0, dtype=np.int64)
-        pair_obs = np.zeros(0, dtype=np.int64)
-        if len(obs) and len(in_use):
-            d2 = ((obs[:, None, :] - pred[None, in_use, :]) ** 2).sum(axis=2)
-            rows, cols = linear_sum_assignment(np.minimum(d2, 1.0))
-            ok = d2[rows, cols] < gate2
-            pair_obs, pair_mk = rows[ok], in_use[cols[ok]]
-        fhat, pair_obs, pair_mk = _solve(
-            root, quats, obs, pair_obs, pair_mk, arr, mk_seg, mk_off, cfg, rot, start, end, pred
+        obs = points[offsets[t] : offsets[t + 1]]
+        d2, in_use = kernels.predict_frame(
+            root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, start, end, pred
         )
-        if len(pair_mk) < MIN_PAIRS:  # nothing to go on: hold still rather than drift
-            prev_root, prev_quats = root, quats
-        moving[:] = False
-        chains = arr.anc[arr.body[mk_seg[pair_mk]]]
-        moving[chains[chains >= 0]] = True
-        seen_lately = (mk_state == CONFIRMED) & (mk_last > t - refit_memory)
-        if t - last_refit >= cfg.refit_every and len(obs) > len(pair_obs):
-            lately = np.zeros(ns, dtype=bool)
-            lately[mk_seg[seen_lately]] = True
-            if not lately.all():
-                free = np.ones(len(obs), dtype=bool)
-                free[pair_obs] = False
-                kernels.refit_pose(
-                    root, quats, arr.parent, arr.body, arr.bones, arr.widths, arr.body_seg,
-                    arr.body_parent, arr.anc, arr.limits, cfg.limit_weight, mk_seg, mk_off,
-                    pair_mk, np.ascontiguousarray(obs[pair_obs]), cfg.huber, obs, free,
-                    cfg.cloud_weight, 0.03, cfg.refit_iterations, cfg.damping, rot, start, end,
-                )  # fmt: skip
-                last_refit = t
-        n_ids = kernels.update_markers(
-            t, obs, pair_obs, pair_mk, arr.body, arr.bones, arr.widths, start, end, rot, mk_seg,
-            mk_off, mk_state, mk_hits, mk_last, mk_alt, mk_alt_n, next_id, n_ids,
-            cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin,
-            cfg.switch_frames, cfg.surface_tolerance, cfg.clearance, recycle, pred,
+        rows, cols = linear_sum_assignment(d2)
+        kernels.finish_frame(
+            t, obs, rows, cols, d2, in_use, root, quats, prev_root, prev_quats, moving, sk, mk,
+            kcfg, rot, start, end, pred, offsets[t], identities, terms, state,
         )  # fmt: skip
-        labeled = np.zeros(len(obs), dtype=bool)
-        conf = mk_state[pair_mk] == CONFIRMED
-        labeled[pair_obs[conf]] = True
-        base = rec.offsets[t]
-        identities[base + pair_obs[conf]] = next_id[pair_mk[conf]]
-        terms["fhat"][t] = fhat
-        terms["cy"][t] = kernels.cylinder_error(obs, start, end, arr.widths, cfg.cy_cap)
-        terms["uo"][t] = 1.0 - labeled.mean() if len(obs) else 0.0
-        recent = (mk_state == CONFIRMED) & (mk_last > t - memory)
-        covered = np.zeros(ns, dtype=bool)
-        covered[mk_seg[recent]] = True
-        terms["cov"][t] = 1.0 - covered.mean()
         roots[t], quats_out[t] = root, quats
     return {
         "root": roots,
         "quats": quats_out,
         "identities": identities,
-        "terms": terms,
-        "n_markers": n_ids,
+        "terms": {name: terms[:, i] for i, name in enumerate(TERMS)},
+        "n_markers": int(state[1]),
     }
-
-
-def _solve(root, quats, obs, pair_obs, pair_mk, arr, mk_seg, mk_off, cfg, rot, start, end, pred):
-    """Solve C_t; pairs whose residual exceeds the gate afterwards were wrong
-    associations: they are dropped and C_t is solved again without them."""
-    fhat = 0.0
-    for _ in range(2):
-        r0, q0 = root.copy(), quats.copy()
-        fhat = kernels.solve_pose(
-            root, quats, arr.parent, arr.body, arr.bones, arr.body_seg, arr.body_parent,
-            arr.anc, arr.limits, cfg.limit_weight, mk_seg, mk_off, pair_mk,
-            np.ascontiguousarray(obs[pair_obs]), cfg.n_iter, cfg.damping, cfg.huber, rot, start,
-            end,
-        )  # fmt: skip
-        kernels.marker_positions(start, rot, arr.body, mk_seg, mk_off, pred)
-        res2 = ((pred[pair_mk] - obs[pair_obs]) ** 2).sum(axis=1)
-        good = res2 < cfg.gate**2
-        if good.all():
-            break
-        pair_obs, pair_mk = pair_obs[good], pair_mk[good]
-        root[:], quats[:] = r0, q0
-    return fhat, pair_obs, pair_mk
