@@ -30,6 +30,7 @@ reproduce: $(STAMP)
 	$(BIN)/bonebench show results/$(STUDY)/recordings/male/male_00.npz --out results/$(STUDY)/male_00.png
 
 bench: $(STAMP)
+	$(BIN)/bonebench bench tracker
 	$(BIN)/bonebench bench kinematics
 	$(BIN)/bonebench bench simulate
 

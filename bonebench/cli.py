@@ -45,6 +45,62 @@ def _show(args) -> int:
     return 0
 
 
+def _track(args) -> int:
+    from tracker.recording import read_recording
+    from tracker.template import load_template
+    from tracker.track import track
+
+    rec = read_recording(args.recording)
+    template = load_template(args.template)
+    if args.ground_truth:
+        skeleton = rec.truth.skeleton() if rec.truth is not None else None
+        if skeleton is None:
+            raise ValueError(
+                f"{args.recording}: --ground-truth needs a recording with a known skeleton"
+            )
+        if skeleton.template.name != template.name:
+            raise ValueError(
+                f"{args.recording}: its true skeleton uses template {skeleton.template.name!r}, "
+                f"not {template.name!r}"
+            )
+    else:
+        skeleton = template.skeleton(_read_params(args.params, template))
+    result = track(rec, skeleton, start_frame=args.start_frame, objective=args.objective)
+    summary = {"recording": str(args.recording), "template": template.name, **result.summary()}
+    if args.save:
+        from tracker.track import save_result
+
+        summary["saved"] = str(save_result(result, args.save, summary))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for key, value in summary.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+def _read_params(path, template):
+    """Bone parameters from JSON: {"length_femur": 0.21, ...} (all names) or a list of B."""
+    from pathlib import Path
+
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such parameter file") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON: {exc}") from None
+    if isinstance(data, dict):
+        missing = [n for n in template.parameter_names if n not in data]
+        unknown = [n for n in data if n not in template.parameter_names]
+        if missing or unknown:
+            raise ValueError(
+                f"{path}: parameters do not match template {template.name!r}: "
+                f"missing {missing}, unknown {unknown}"
+            )
+        data = [data[n] for n in template.parameter_names]
+    return template.check_parameters(data)
+
+
 def _bench(args) -> int:
     from tracker.bench import run_benchmark
 
@@ -80,8 +136,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="PNG path (default: <name>_frame<N>.png here)")
     p.set_defaults(func=_show)
 
+    p = sub.add_parser("track", help="track a recording with a skeleton and score it")
+    p.add_argument("--template", required=True, help="built-in name or template file")
+    group = p.add_mutually_exclusive_group(required=True)
+    group.add_argument("--params", help="JSON file of bone parameters (names as the template's)")
+    group.add_argument("--ground-truth", action="store_true", help="the recording's true skeleton")
+    p.add_argument("--recording", required=True, help=".npz or .c3d file")
+    p.add_argument("--start-frame", type=int, default=None, help="default: manual, else 0")
+    p.add_argument("--objective", choices=["eq4", "eq3"], default="eq4")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--save", default=None, help="write the result (.npz)")
+    p.set_defaults(func=_track)
+
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
-    p.add_argument("what", choices=["kinematics", "simulate"])
+    p.add_argument("what", choices=["kinematics", "simulate", "tracker"])
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=_bench)
     return parser

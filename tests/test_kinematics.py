@@ -5,14 +5,38 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from tracker.kinematics import forward_kinematics, identity_quaternions
-from tracker.template import load_template
+from tracker.template import load_template, template_from_dict
 
 S45 = np.sqrt(0.5)
 
 
+# A T-shaped body whose poses are easy to compute by hand: trunk up 0.5 m, arms 0.4 m
+# towards (0, +-0.6, -0.8), head up 0.2 m.
+_BODY = {
+    "segment": [
+        {"name": "trunk", "direction": [0, 0, 1], "length": 0.5, "width": 0.1},
+        {
+            "name": "l_arm",
+            "parent": "trunk",
+            "direction": [0, 0.6, -0.8],
+            "length": 0.4,
+            "width": 0.05,
+        },
+        {
+            "name": "r_arm",
+            "parent": "trunk",
+            "direction": [0, -0.6, -0.8],
+            "length": 0.4,
+            "width": 0.05,
+        },
+        {"name": "head", "parent": "trunk", "direction": [0, 0, 1], "length": 0.2, "width": 0.08},
+    ]
+}
+
+
 @pytest.fixture(scope="module")
 def tiny():
-    return load_template("tiny").skeleton()
+    return template_from_dict(_BODY, "t_body.toml").skeleton()
 
 
 def _pose(sk, **rotations):

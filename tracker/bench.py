@@ -83,7 +83,34 @@ def _machine() -> dict:
     }
 
 
-BENCHMARKS = {"kinematics": bench_kinematics, "simulate": bench_simulate}
+def bench_tracker() -> dict:
+    """Frames per second of :func:`tracker.track.track` on one core, after warm-up: the
+    sheep (20 segments, 40 markers) and the male human, default-profile recordings with
+    default artifacts, ground-truth skeleton, every frame tracked from frame 0."""
+    from threadpoolctl import threadpool_limits
+
+    from tracker.simulate import simulate_recording
+    from tracker.track import track
+
+    out = {"benchmark": "tracker", "profile": "default", "paper_frames_per_s": "24 to 40"}
+    with threadpool_limits(1):
+        for ds in ("sheep", "male"):
+            rec = simulate_recording(ds, 0, "default", 0)
+            sk = rec.truth.skeleton()
+            track(rec, sk, start_frame=0)  # warm-up: compilation
+            runs = [track(rec, sk, start_frame=0) for _ in range(3)]
+            cpu = float(np.median([r.cpu_time for r in runs]))
+            out[f"{ds}_frames"] = rec.n_frames
+            out[f"{ds}_frames_per_s"] = round(rec.n_frames / cpu)
+            out[f"{ds}_labeling_accuracy"] = round(runs[0].truth["labeling_accuracy"], 4)
+    return {**out, **_machine()}
+
+
+BENCHMARKS = {
+    "kinematics": bench_kinematics,
+    "simulate": bench_simulate,
+    "tracker": bench_tracker,
+}
 
 
 def run_benchmark(name: str) -> dict:

@@ -1104,3 +1104,4 @@ def finish_frame(
     terms[t, 1] = cylinder_error(obs, start, end, sk.widths, cfg.cy_cap)
     terms[t, 2] = 1.0 - labeled / obs.shape[0] if obs.shape[0] else 0.0
     terms[t, 3] = 1.0 - covered.sum() / ns
+    return pair_mk.shape[0]

@@ -33,7 +33,7 @@ from tracker.model import SkeletonArrays
 from tracker.recording import Recording
 from tracker.template import Skeleton
 
-__all__ = ["ALPHA", "TrackResult", "TrackerSettings", "track"]
+__all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
 
 # Weights of Eq. 4 over (f-hat, CY, UO, COV), set once for all bodies; see README
 # ("Choosing alpha") for how.
@@ -43,6 +43,7 @@ TERMS = ("fhat", "cy", "uo", "cov")
 
 FREE, TENTATIVE, CONFIRMED = kernels.FREE, kernels.TENTATIVE, kernels.CONFIRMED
 MIN_PAIRS = 3
+LOST_FRAMES = 10  # frames without a usable association before the body counts as lost
 
 
 @dataclass(frozen=True)
@@ -87,6 +88,7 @@ class TrackResult:
     frames_tracked: int
     cpu_time: float
     n_markers: int
+    reinitializations: int
     truth: dict = field(default_factory=dict)  # labeling accuracy, joint/root error
 
     def summary(self) -> dict:
@@ -100,6 +102,7 @@ class TrackResult:
             "cpu_time_s": round(self.cpu_time, 4),
             "frames_per_s": round(self.frames_tracked / max(self.cpu_time, 1e-9), 1),
             "markers": self.n_markers,
+            "reinitializations": self.reinitializations,
             **self.truth,
         }
 
@@ -159,6 +162,7 @@ def track(
         frames_tracked=int(n_t - start_frame),
         cpu_time=cpu,
         n_markers=int(state["n_markers"]),
+        reinitializations=int(state["reinitializations"]),
     )
     if recording.truth is not None:
         from tracker.evaluate import truth_metrics
@@ -223,16 +227,30 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     moving = np.ones(nb, dtype=bool)
     state = np.array([-(10**9), cap], dtype=np.int64)  # last refit frame, next marker id
     points, offsets = rec.points, rec.offsets
+    lost_for, reinits = 0, 0
+    enough = max(MIN_PAIRS, cap // 2)  # points needed to start again after losing the body
     for t in range(t0, n_t):
         obs = points[offsets[t] : offsets[t + 1]]
+        if lost_for >= LOST_FRAMES and len(obs) >= enough:  # the body is back: start again
+            root[:], quats[:], seg0, off0 = initialize(arr, obs, cfg)
+            prev_root[:], prev_quats[:] = root, quats
+            mk.state[:], mk.seg[:] = 0, -1
+            k = min(len(seg0), cap)
+            mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t
+            mk.hits[:k] = cfg.confirm_hits
+            mk.ids[:k] = np.arange(state[1], state[1] + k)
+            state[1] += k
+            moving[:] = True
+            lost_for, reinits = 0, reinits + 1
         d2, in_use = kernels.predict_frame(
             root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, start, end, pred
         )
         rows, cols = linear_sum_assignment(d2)
-        kernels.finish_frame(
+        n_pairs = kernels.finish_frame(
             t, obs, rows, cols, d2, in_use, root, quats, prev_root, prev_quats, moving, sk, mk,
             kcfg, rot, start, end, pred, offsets[t], identities, terms, state,
         )  # fmt: skip
+        lost_for = lost_for + 1 if n_pairs < MIN_PAIRS else 0
         roots[t], quats_out[t] = root, quats
     return {
         "root": roots,
@@ -240,4 +258,24 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         "identities": identities,
         "terms": {name: terms[:, i] for i, name in enumerate(TERMS)},
         "n_markers": int(state[1]),
+        "reinitializations": reinits,
     }
+
+
+def save_result(result: TrackResult, path, summary: dict | None = None):
+    """Write a result as ``.npz``: per-frame root, quaternions and terms, identities, and
+    the summary as a JSON string."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(
+        path,
+        root=result.root,
+        quaternions=result.quaternions,
+        identities=result.identities,
+        **{f"term_{k}": v for k, v in result.terms.items()},
+        summary=np.str_(json.dumps(summary or result.summary())),
+    )
+    return path

@@ -1,0 +1,153 @@
+"""The tracker: labeling, robustness, the loss terms and the command."""
+
+import json
+
+import numpy as np
+import pytest
+
+from bonebench.cli import main
+from tracker.recording import Recording, save_recording
+from tracker.simulate import simulate_recording
+from tracker.track import TERMS, track
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return simulate_recording("tiny", 0, seed=0)
+
+
+def _with_frames(rec, edit):
+    """A copy of ``rec`` whose frames (and truth labels) are rewritten by edit(t, pts, labels)."""
+    frames, labels = [], []
+    for t in range(rec.n_frames):
+        pts, lab = edit(t, rec.frame(t).copy(), rec.frame_labels(t).copy())
+        frames.append(pts)
+        labels.append(lab)
+    truth = rec.truth.__class__(
+        **{**rec.truth.__dict__, "labels": np.concatenate(labels).astype(np.int64)}
+    )
+    return Recording.from_frames(frames, rec.rate, name=rec.name, meta=rec.meta, truth=truth)
+
+
+def test_ground_truth_male_is_labeled_and_followed(human_recordings):
+    rec = human_recordings[1]
+    res = track(rec, rec.truth.skeleton())
+    assert res.truth["labeling_accuracy"] >= 0.98
+    assert res.truth["root_within_5cm"] >= 0.99
+    assert res.truth["frames_lost"] == 0
+
+
+def test_same_inputs_give_the_same_result_bit_for_bit(tiny):
+    a = track(tiny, tiny.truth.skeleton())
+    b = track(tiny, tiny.truth.skeleton())
+    np.testing.assert_array_equal(a.root, b.root)
+    np.testing.assert_array_equal(a.identities, b.identities)
+    assert a.loss == b.loss
+
+
+def test_eq4_is_alpha_dot_mean_terms_and_eq3_is_mean_fhat(tiny):
+    eq4 = track(tiny, tiny.truth.skeleton(), objective="eq4")
+    eq3 = track(tiny, tiny.truth.skeleton(), objective="eq3")
+    means = [eq4.components[k] for k in TERMS]
+    assert eq4.loss == pytest.approx(float(np.dot(eq4.alpha, means)))
+    assert eq3.loss == pytest.approx(eq4.components["fhat"])
+
+
+def test_frames_before_a_late_start_count_as_unlabeled_and_uncovered(tiny):
+    res = track(tiny, tiny.truth.skeleton(), start_frame=100)
+    assert res.frame_range == (0, tiny.n_frames)
+    assert np.all(res.terms["uo"][:100] == 1.0) and np.all(res.terms["cov"][:100] == 1.0)
+    assert np.all(np.isnan(res.root[:100])) and np.all(np.isfinite(res.root[100:]))
+    early = track(tiny, tiny.truth.skeleton(), start_frame=0)
+    assert res.loss > early.loss
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [(np.nan, "finite and positive"), (-0.1, "finite and positive")],
+)
+def test_invalid_skeleton_is_a_value_error_not_a_crash(tiny, bad, message):
+    sk = tiny.truth.skeleton()
+    sk.widths[0] = bad
+    with pytest.raises(ValueError, match=message):
+        track(tiny, sk)
+
+
+def test_unknown_objective_and_start_frame_out_of_range_are_value_errors(tiny):
+    with pytest.raises(ValueError, match="objective"):
+        track(tiny, tiny.truth.skeleton(), objective="eq5")
+    with pytest.raises(ValueError, match="start frame"):
+        track(tiny, tiny.truth.skeleton(), start_frame=tiny.n_frames)
+
+
+def test_frames_without_observations_are_tracked_through(tiny):
+    gap = _with_frames(tiny, lambda t, p, lab: (p[:0], lab[:0]) if 100 <= t < 130 else (p, lab))
+    res = track(gap, gap.truth.skeleton())
+    assert np.all(np.isfinite(res.root))
+    assert res.truth["labeling_accuracy"] > 0.95
+    assert np.all(res.terms["uo"][100:130] == 0.0)  # nothing observed, nothing unlabeled
+
+
+def _add_points(rec, make):
+    """Append points make(pts, labels) (true label -1) to every frame."""
+    return _with_frames(
+        rec, lambda t, p, lab: (np.concatenate([p, make(p, lab)]),
+                                np.concatenate([lab, np.full(len(make(p, lab)), -1)]))
+    )  # fmt: skip
+
+
+def test_duplicated_points_are_tracked_through_and_raise_uo(tiny):
+    def copies(p, lab):  # exact copies of three markers, as HDM05's *0, *1, *2
+        return p[np.flatnonzero(lab >= 0)[:3]]
+
+    dup = _add_points(tiny, copies)
+    res = track(dup, dup.truth.skeleton())
+    clean = track(tiny, tiny.truth.skeleton())
+    assert res.truth["root_within_5cm"] > 0.95
+    assert res.components["uo"] > clean.components["uo"] + 0.1
+
+
+def test_a_reflection_next_to_a_marker_does_not_steal_its_identity(tiny):
+    from tracker.evaluate import labeling_accuracy
+
+    def reflection(p, lab):
+        real = np.flatnonzero(lab == 0)
+        return p[real] + np.array([0.03, 0.0, 0.0])
+
+    rec = _add_points(tiny, reflection)
+    res = track(rec, rec.truth.skeleton())
+    real = rec.truth.labels >= 0
+    assert labeling_accuracy(rec.truth.labels[real], res.identities[real]) > 0.95
+
+
+def test_body_leaving_the_volume_and_coming_back_is_found_again(tiny):
+    def away(t, p, lab):
+        if 120 <= t < 180:
+            return p[:0], lab[:0]
+        return p, lab
+
+    rec = _with_frames(tiny, away)
+    res = track(rec, rec.truth.skeleton())
+    assert res.reinitializations >= 1
+    after = slice(rec.offsets[200], rec.offsets[-1])
+    assert np.mean(res.identities[after] >= 0) > 0.8
+    assert np.all(np.isfinite(res.root))
+
+
+def test_track_command_prints_one_json_object(tmp_path, tiny, capsys):
+    path = save_recording(tiny, tmp_path / "tiny.npz")
+    code = main(["track", "--template", "tiny", "--ground-truth", "--recording", str(path),
+                 "--json", "--save", str(tmp_path / "res.npz")])  # fmt: skip
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["frames_tracked"] == tiny.n_frames and out["loss"] > 0
+    assert (tmp_path / "res.npz").exists()
+
+
+def test_track_command_with_wrong_parameter_names_names_them(tmp_path, tiny, capsys):
+    path = save_recording(tiny, tmp_path / "tiny.npz")
+    params = tmp_path / "p.json"
+    params.write_text(json.dumps({"length_leg": 0.5}))
+    code = main(["track", "--template", "tiny", "--params", str(params), "--recording", str(path)])
+    assert code == 2
+    assert "length_leg" in capsys.readouterr().err
