@@ -872,8 +872,9 @@ def _free_slot(mk_state, mk_last, t, recycle_after):
 @njit(cache=True)
 def update_markers(
     t, obs, pair_obs, pair_mk, body, bones, widths, start, end, rot, mk_seg, mk_off, mk_state,
-    mk_hits, mk_last, mk_alt, mk_alt_n, mk_id, n_ids, offset_rate, skin_pull, confirm_hits,
-    switch_margin, switch_frames, surface_tolerance, clearance, recycle_after, pred,
+    mk_hits, mk_last, mk_alt, mk_alt_n, mk_id, mk_anchor, n_ids, offset_rate, skin_pull,
+    confirm_hits, switch_margin, switch_frames, surface_tolerance, clearance, recycle_after,
+    max_slide, pred,
 ):  # fmt: skip
     """After the solve of frame t: offsets follow the skin, a marker moves to another
     segment when that one keeps fitting it better (Schubert et al. 2015), markers never
@@ -888,6 +889,15 @@ def update_markers(
         rate = offset_rate if mk_state[k] == CONFIRMED else 0.5
         for x in range(3):
             local[x] = mk_off[k, x] + rate * (local[x] - mk_off[k, x])
+        # skin slides, but only so far from where the marker was put on: a limb held in a
+        # wrong pose cannot drag its markers' offsets along with it
+        slide = 0.0
+        for x in range(3):
+            slide += (local[x] - mk_anchor[k, x]) ** 2
+        if slide > max_slide * max_slide:
+            f = max_slide / np.sqrt(slide)
+            for x in range(3):
+                local[x] = mk_anchor[k, x] + f * (local[x] - mk_anchor[k, x])
         on_skin(local, bones[s], widths[s], skin_pull, mk_off[k])
         mk_hits[k] += 1
         mk_last[k] = t
@@ -904,6 +914,7 @@ def update_markers(
             if mk_alt_n[k] >= switch_frames:
                 mk_seg[k] = best
                 _local(z, start[best], rot[body[best]], mk_off[k])
+                mk_anchor[k] = mk_off[k]
                 mk_alt_n[k] = 0
         elif mk_alt_n[k] > 0:
             mk_alt_n[k] -= 1
@@ -954,6 +965,7 @@ def update_markers(
         mk_last[slot] = t
         _local(z, start[s], rot[body[s]], local)
         on_skin(local, bones[s], widths[s], 1.0 if skin_pull > 0.0 else 0.0, mk_off[slot])
+        mk_anchor[slot] = mk_off[slot]
         for x in range(3):
             pred[slot, x] = z[x]
         mk_alt[slot] = -1
@@ -1008,26 +1020,13 @@ def predict_frame(root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, 
 
 @njit(cache=True)
 def finish_frame(
-    t, obs, rows, cols, d2, in_use, root, quats, prev_root, prev_quats, moving, sk, mk, cfg,
+    t, obs, pair_obs, pair_mk, root, quats, prev_root, prev_quats, moving, sk, mk, cfg,
     rot, start, end, pred, base, identities, terms, state,
 ):  # fmt: skip
-    """Everything after the Hungarian assignment of frame t: gate the pairs, solve C_t
-    (pairs still farther than the gate after the solve were wrong: solve again without
-    them), pull uncovered limbs into unlabeled points now and then, update the markers,
-    and write the frame's f-hat, CY, UO, COV and identities. ``state`` holds
-    [last refit frame, next marker id]."""
-    n_pairs = 0
-    for n in range(rows.shape[0]):
-        if d2[rows[n], cols[n]] < cfg.gate * cfg.gate:
-            n_pairs += 1
-    pair_obs = np.empty(n_pairs, dtype=np.int64)
-    pair_mk = np.empty(n_pairs, dtype=np.int64)
-    n_pairs = 0
-    for n in range(rows.shape[0]):
-        if d2[rows[n], cols[n]] < cfg.gate * cfg.gate:
-            pair_obs[n_pairs] = rows[n]
-            pair_mk[n_pairs] = in_use[cols[n]]
-            n_pairs += 1
+    """Everything after the association of frame t: solve C_t (pairs still farther than
+    the gate after the solve were wrong: solve again without them), pull uncovered limbs
+    into unlabeled points now and then, update the markers, and write the frame's f-hat,
+    CY, UO, COV and identities. ``state`` holds [last refit frame, next marker id]."""
     r0 = root.copy()
     q0 = quats.copy()
     fhat = 0.0
@@ -1066,15 +1065,22 @@ def finish_frame(
 
     ns = start.shape[0]
     if t - state[0] >= cfg.refit_every and obs.shape[0] > pair_obs.shape[0]:
-        lately = np.zeros(ns, dtype=np.bool_)
-        for k in range(mk.seg.shape[0]):
-            if mk.state[k] == CONFIRMED and mk.last[k] > t - cfg.refit_memory:
-                lately[mk.seg[k]] = True
-        if not lately.all():
-            free = np.ones(obs.shape[0], dtype=np.bool_)
+        # unlabeled points near the body (within refit_reach of a cylinder surface) that no
+        # marker explains: a limb is probably off; pull it towards them
+        free = np.ones(obs.shape[0], dtype=np.bool_)
+        for n in range(pair_obs.shape[0]):
+            free[pair_obs[n]] = False
+        near = 0
+        for i in range(obs.shape[0]):
+            if free[i]:
+                _, err = best_surface(obs[i], start, end, sk.widths)
+                if err < cfg.refit_reach:
+                    near += 1
+                else:
+                    free[i] = False
+        if near > 0:
             pz = np.empty((pair_obs.shape[0], 3))
             for n in range(pair_obs.shape[0]):
-                free[pair_obs[n]] = False
                 pz[n] = obs[pair_obs[n]]
             refit_pose(
                 root, quats, sk.parent, sk.body, sk.bones, sk.widths, sk.body_seg,
@@ -1085,9 +1091,9 @@ def finish_frame(
             state[0] = t
     state[1] = update_markers(
         t, obs, pair_obs, pair_mk, sk.body, sk.bones, sk.widths, start, end, rot, mk.seg,
-        mk.off, mk.state, mk.hits, mk.last, mk.alt, mk.alt_n, mk.ids, state[1], cfg.offset_rate,
-        cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin, cfg.switch_frames,
-        cfg.surface_tolerance, cfg.clearance, cfg.recycle, pred,
+        mk.off, mk.state, mk.hits, mk.last, mk.alt, mk.alt_n, mk.ids, mk.anchor, state[1],
+        cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin, cfg.switch_frames,
+        cfg.surface_tolerance, cfg.clearance, cfg.recycle, cfg.max_slide, pred,
     )  # fmt: skip
 
     labeled = 0

@@ -23,6 +23,7 @@ __all__ = ["MarkerLayout", "marker_trajectories", "place_markers", "segment_fram
 
 STA_GAIN = 0.010  # m of skin sliding per rad of joint rotation (soft_tissue = 1)
 STA_NOISE = 0.0015  # m, slow random part of the sliding
+STA_MAX = 0.012  # m, the joint-driven sliding saturates here (skin stretches only so far)
 MAX_DRIFT = 0.04  # m, drift never carries a marker further than this
 
 
@@ -123,7 +124,8 @@ def marker_trajectories(
 
     gain = rng.normal(0.0, STA_GAIN, (n_m, 2, 6)) * artifacts.soft_tissue
     theta = _joint_angles(tpl, motion.quaternions)[:, seg]  # (T, M, 6)
-    slide = np.einsum("mkj,tmj->tmk", gain, theta)
+    # skin stretches only so far: the joint-driven part saturates smoothly at STA_MAX
+    slide = STA_MAX * np.tanh(np.einsum("mkj,tmj->tmk", gain, theta) / STA_MAX)
     slide += _smooth_noise(rng, n_t, 2 * n_m, STA_NOISE, 0.4, dt).reshape(n_t, n_m, 2) * (
         artifacts.soft_tissue
     )

@@ -92,10 +92,13 @@ def _plan(rng, n: int, dt: float, kind: str, volume, corner_frames: int):
     probs /= probs.sum()
     lx, ly = volume
     clip_m = 0.45
-    wp_margin = np.array([min(1.0, lx / 4), min(0.8, ly / 4)])
+    animal = kind == "quadruped"
+    # A person keeps to the marked capture volume, well inside the cameras' view; the sheep
+    # roams the whole barn and now and then heads for a corner.
+    wp_margin = np.array([min(1.0, lx / 4), min(0.8, ly / 4)]) if animal else np.array([1.5, 1.5])
 
     def waypoint():
-        if rng.random() < 0.12:  # now and then the subject heads for a corner
+        if animal and rng.random() < 0.12:
             return np.array([rng.choice([0.6, lx - 0.6]), rng.choice([0.6, ly - 0.6])])
         return wp_margin + rng.random(2) * (np.array([lx, ly]) - 2 * wp_margin)
 

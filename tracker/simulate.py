@@ -23,7 +23,7 @@ from tracker.occlusion import camera_rig, dropout_mask, visibility
 from tracker.recording import GroundTruth, Recording, load_recording, save_recording
 from tracker.template import Skeleton, load_template
 
-SIMULATOR_VERSION = 1
+SIMULATOR_VERSION = 3
 MANUAL_VISIBLE_SHARE = 0.9  # the "manual" start: first frame with 0.5 s this well visible
 
 __all__ = [

@@ -37,7 +37,7 @@ __all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
 
 # Weights of Eq. 4 over (f-hat, CY, UO, COV), set once for all bodies; see README
 # ("Choosing alpha") for how.
-ALPHA = (1.0, 1.0, 0.05, 0.05)
+ALPHA = (1.0, 0.075, 0.025, 0.025)
 OBJECTIVES = ("eq4", "eq3")
 TERMS = ("fhat", "cy", "uo", "cov")
 
@@ -51,11 +51,13 @@ class TrackerSettings:
     """Tuning of the tracker; the defaults are what every benchmark uses."""
 
     gate: float = 0.05  # m, an observation farther from every prediction stays unlabeled
+    reacquire_gate: float = 0.12  # m, the same for markers lost for more than a frame
     n_iter: int = 2  # Gauss-Newton iterations per frame
     damping: float = 1e-4  # keeps unobserved joints where they were
     huber: float = 0.02  # m, residuals beyond this weigh less in the pose solve
     limit_weight: float = 10.0  # weight of l(C_t), per rad^2 outside the limits
     offset_rate: float = 0.05  # how fast a marker's offset follows the skin
+    max_slide: float = 0.08  # m, how far an offset may slide from where it was put on
     skin_pull: float = 0.05  # per frame, share of a marker's way back onto its cylinder
     surface_tolerance: float = 0.025  # m from a cylinder surface to attach a new marker
     clearance: float = 0.03  # m from any labeled point for a point to become a marker
@@ -68,6 +70,7 @@ class TrackerSettings:
     refit_every: int = 10  # frames between pulls of uncovered limbs into unlabeled points
     refit_iterations: int = 4
     cloud_weight: float = 1.0  # weight of unlabeled points' cylinder distance in that pull
+    refit_reach: float = 0.08  # m from a cylinder surface for an unlabeled point to pull
 
 
 @dataclass
@@ -119,21 +122,21 @@ def track(
     """Track ``recording`` with ``skeleton`` and score it.
 
     ``start_frame`` defaults to the recording's manually chosen start frame when it has
-    one, else 0. ``frame_range`` (first, end) is the range scored, by default the whole
-    recording; it does not move with the start frame, and scored frames before the start
-    count as fully unlabeled and uncovered (paper, Section VI-B).
+    one, else 0. ``frame_range`` (first, end) is the range scored, by default from that
+    manual start frame to the end; it does not move with the start frame, and scored frames
+    before a later start count as fully unlabeled and uncovered (paper, Section VI-B).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     cfg = settings or TrackerSettings()
     skeleton.template.check_parameters(skeleton.parameters())
     n_t = recording.n_frames
+    manual = recording.truth.manual_start_frame if recording.truth is not None else None
     if start_frame is None:
-        manual = recording.truth.manual_start_frame if recording.truth is not None else None
         start_frame = manual or 0
     if not 0 <= start_frame < max(n_t, 1):
         raise ValueError(f"{recording.name}: start frame {start_frame} outside 0..{n_t - 1}")
-    first, end = frame_range or (0, n_t)
+    first, end = frame_range or (min(manual or 0, n_t - 1), n_t)
     if not 0 <= first < end <= n_t:
         raise ValueError(f"{recording.name}: frame range {(first, end)} outside 0..{n_t}")
 
@@ -171,12 +174,35 @@ def track(
     return result
 
 
-MarkerState = namedtuple("MarkerState", "seg off state hits last alt alt_n ids")
+def _associate(d2, in_use, mk, t, cfg):
+    """Hungarian method on squared distances with the gate; then markers lost for a while
+    get a second chance at the points left over, with the wider ``reacquire_gate`` (a
+    held limb is farther from where it really is). Wrong second-chance pairs are dropped
+    by the post-solve check in :func:`tracker.kernels.finish_frame`."""
+    empty = np.zeros(0, dtype=np.int64)
+    if d2.size == 0:
+        return empty, empty
+    rows, cols = linear_sum_assignment(d2)
+    ok = d2[rows, cols] < cfg.gate**2
+    pair_obs, pair_mk = rows[ok], in_use[cols[ok]]
+    lost = np.flatnonzero((mk.state[in_use] == CONFIRMED) & (mk.last[in_use] < t - 1))
+    lost = np.setdiff1d(lost, cols[ok])
+    left = np.setdiff1d(np.arange(d2.shape[0]), pair_obs)
+    if len(lost) and len(left):
+        sub = d2[np.ix_(left, lost)]
+        r2, c2 = linear_sum_assignment(sub)
+        ok2 = sub[r2, c2] < cfg.reacquire_gate**2
+        pair_obs = np.concatenate([pair_obs, left[r2[ok2]]])
+        pair_mk = np.concatenate([pair_mk, in_use[lost[c2[ok2]]]])
+    return pair_obs.astype(np.int64), pair_mk.astype(np.int64)
+
+
+MarkerState = namedtuple("MarkerState", "seg off state hits last alt alt_n ids anchor")
 KernelSettings = namedtuple(
     "KernelSettings",
     "gate n_iter damping huber limit_weight offset_rate skin_pull surface_tolerance clearance "
     "confirm_hits switch_margin switch_frames cy_cap refit_every refit_iterations cloud_weight "
-    "memory refit_memory recycle min_pairs",
+    "memory refit_memory recycle min_pairs refit_reach max_slide",
 )
 
 
@@ -213,10 +239,12 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         alt=np.full(cap, -1, dtype=np.int64),
         alt_n=np.zeros(cap, dtype=np.int64),
         ids=np.arange(cap, dtype=np.int64),  # slot -> public marker id
+        anchor=np.zeros((cap, 3)),  # offset when the marker was put on
     )
     root, quats, seg0, off0 = initialize(arr, rec.frame(t0), cfg)
     k = min(len(seg0), cap)
     mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t0
+    mk.anchor[:k] = off0[:k]
     mk.hits[:k] = cfg.confirm_hits
 
     rot = np.empty((nb, 3, 3))
@@ -237,6 +265,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
             mk.state[:], mk.seg[:] = 0, -1
             k = min(len(seg0), cap)
             mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t
+            mk.anchor[:k] = off0[:k]
             mk.hits[:k] = cfg.confirm_hits
             mk.ids[:k] = np.arange(state[1], state[1] + k)
             state[1] += k
@@ -245,9 +274,9 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         d2, in_use = kernels.predict_frame(
             root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, start, end, pred
         )
-        rows, cols = linear_sum_assignment(d2)
+        pair_obs, pair_mk = _associate(d2, in_use, mk, t, cfg)
         n_pairs = kernels.finish_frame(
-            t, obs, rows, cols, d2, in_use, root, quats, prev_root, prev_quats, moving, sk, mk,
+            t, obs, pair_obs, pair_mk, root, quats, prev_root, prev_quats, moving, sk, mk,
             kcfg, rot, start, end, pred, offsets[t], identities, terms, state,
         )  # fmt: skip
         lost_for = lost_for + 1 if n_pairs < MIN_PAIRS else 0
