@@ -71,11 +71,7 @@ def _track(args) -> int:
         from tracker.track import save_result
 
         summary["saved"] = str(save_result(result, args.save, summary))
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        for key, value in summary.items():
-            print(f"{key}: {value}")
+    _print(summary, args.json)
     return 0
 
 
@@ -104,13 +100,17 @@ def _read_params(path, template):
 def _bench(args) -> int:
     from tracker.bench import run_benchmark
 
-    result = run_benchmark(args.what)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for key, value in result.items():
-            print(f"{key}: {value}")
+    _print(run_benchmark(args.what), args.json)
     return 0
+
+
+def _print(summary: dict, as_json: bool) -> None:
+    """One JSON object on stdout, or one ``key: value`` line per entry."""
+    if as_json:
+        print(json.dumps(summary))
+    else:
+        for key, value in summary.items():
+            print(f"{key}: {value}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -149,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_track)
 
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
-    p.add_argument("what", choices=["kinematics", "simulate", "tracker"])
+    p.add_argument("what", choices=["kinematics", "simulate", "tracker", "loss"])
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=_bench)
     return parser

@@ -30,10 +30,9 @@ def _with_frames(rec, edit):
 
 
 def test_ground_truth_male_is_labeled_and_followed(human_recordings):
-    """Regression bar of today's tracker (issue 3 asks for 98%; see its note)."""
     rec = human_recordings[1]
     res = track(rec, rec.truth.skeleton())
-    assert res.truth["labeling_accuracy"] >= 0.96
+    assert res.truth["labeling_accuracy"] >= 0.98
     assert res.truth["root_within_5cm"] >= 0.99
     assert res.truth["frames_lost"] == 0
 

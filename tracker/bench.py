@@ -106,7 +106,41 @@ def bench_tracker() -> dict:
     return {**out, **_machine()}
 
 
+def bench_loss(n_random: int = 500) -> dict:
+    """Is the Eq. 4 loss informative? For each body, the ground truth's loss against
+    ``n_random`` skeletons drawn uniformly from the paper's 0.5 to 2 times box around the
+    template (small-profile recording 0, seed 0). Also the gap, per term, between the
+    median random skeleton and the truth: alpha weights each term by the inverse of that
+    gap (geometric mean over the bodies), so each term separates good from bad skeletons
+    equally."""
+    from tracker.simulate import simulate_recording
+    from tracker.track import TERMS, track
+
+    out = {"benchmark": "loss", "random_skeletons": n_random, "profile": "small"}
+    gaps = []
+    for ds in ("sheep", "female", "male"):
+        rec = simulate_recording(ds, 0, "small", 0)
+        tpl = rec.truth.skeleton().template
+        truth = track(rec, rec.truth.skeleton())
+        rng = np.random.default_rng(0)
+        b0 = tpl.default_parameters()
+        results = [
+            track(rec, tpl.skeleton(b0 * rng.uniform(0.5, 2.0, b0.size))) for _ in range(n_random)
+        ]
+        losses = np.array([r.loss for r in results])
+        terms = np.array([[r.components[k] for k in TERMS] for r in results])
+        gaps.append(np.median(terms, axis=0) - [truth.components[k] for k in TERMS])
+        out[f"{ds}_truth_loss"] = round(truth.loss, 5)
+        out[f"{ds}_random_better_than_truth"] = int(np.sum(losses < truth.loss))
+        out[f"{ds}_best_random_loss"] = round(float(losses.min()), 5)
+        out[f"{ds}_median_random_loss"] = round(float(np.median(losses)), 5)
+    geo = np.exp(np.mean(np.log(np.maximum(np.array(gaps), 1e-12)), axis=0))
+    out["alpha_from_gaps"] = [round(float(geo[0] / g), 4) for g in geo]
+    return {**out, **_machine()}
+
+
 BENCHMARKS = {
+    "loss": bench_loss,
     "kinematics": bench_kinematics,
     "simulate": bench_simulate,
     "tracker": bench_tracker,

@@ -246,32 +246,19 @@ def apply_increment(root, quats, rot, body_parent, dx, scale):
 
 
 @njit(cache=True)
-def cholesky_solve(h, g, out):
-    """Solve h x = g for symmetric positive definite h (overwritten by its factor)."""
-    n = h.shape[0]
-    for j in range(n):
-        s = h[j, j]
-        for k in range(j):
-            s -= h[j, k] * h[j, k]
-        if s <= 1e-300:
-            s = 1e-300
-        d = np.sqrt(s)
-        h[j, j] = d
-        for i in range(j + 1, n):
-            s = h[i, j]
-            for k in range(j):
-                s -= h[i, k] * h[j, k]
-            h[i, j] = s / d
-    for i in range(n):  # L y = g
-        s = g[i]
-        for k in range(i):
-            s -= h[i, k] * out[k]
-        out[i] = s / h[i, i]
-    for i in range(n - 1, -1, -1):  # L^T x = y
-        s = out[i]
-        for k in range(i + 1, n):
-            s -= h[k, i] * out[k]
-        out[i] = s / h[i, i]
+def _ancestor_offsets(j, anc, chain):
+    """Offsets in the unknowns of body j's ancestors, nearest first, then the root
+    translation (0); the translation (j = -1) has none. Returns how many."""
+    if j < 0:
+        return 0
+    m = 0
+    for q in range(1, anc.shape[1]):
+        if anc[j, q] < 0:
+            break
+        chain[m] = 3 + 3 * anc[j, q]
+        m += 1
+    chain[m] = 0
+    return m + 1
 
 
 @njit(cache=True)
@@ -283,8 +270,8 @@ def tree_cholesky_solve(h, g, anc, out):
     h (its lower blocks) is overwritten by the factor."""
     nb = anc.shape[0]
     depth = anc.shape[1]
-    # node j: body j at 3 + 3 j, or the translation (j == nb) at 0; ancestors of body j are
-    # anc[j, 1:] followed by the translation.
+    # node j: body j at 3 + 3 j, or the root translation (j = -1) at 0; the ancestors of body j are
+    # anc[j, 1:] followed by the translation (see _ancestor_offsets).
     chain = np.empty(depth + 1, dtype=np.int64)
     y = np.empty(g.shape[0])
     y[:] = g
@@ -303,16 +290,7 @@ def tree_cholesky_solve(h, g, anc, out):
                 for k in range(c):
                     v -= h[oj + r, oj + k] * h[oj + c, oj + k]
                 h[oj + r, oj + c] = v / sdiag
-        # ancestors of this node
-        m = 0
-        if j >= 0:
-            for q in range(1, depth):
-                if anc[j, q] < 0:
-                    break
-                chain[m] = 3 + 3 * anc[j, q]
-                m += 1
-            chain[m] = 0
-            m += 1
+        m = _ancestor_offsets(j, anc, chain)
         # L_aj = H_aj L_jj^-T  (rows of the ancestor block, solved against L_jj)
         for q in range(m):
             oa = chain[q]
@@ -349,15 +327,7 @@ def tree_cholesky_solve(h, g, anc, out):
     # back substitution, root first: x_j = L_jj^-T (y_j - sum_a L_aj^T x_a)
     for jj in range(-1, nb):
         oj = 0 if jj < 0 else 3 + 3 * jj
-        m = 0
-        if jj >= 0:
-            for q in range(1, depth):
-                if anc[jj, q] < 0:
-                    break
-                chain[m] = 3 + 3 * anc[jj, q]
-                m += 1
-            chain[m] = 0
-            m += 1
+        m = _ancestor_offsets(jj, anc, chain)
         for r in range(3):
             v = y[oj + r]
             for q in range(m):
@@ -874,7 +844,7 @@ def update_markers(
     t, obs, pair_obs, pair_mk, body, bones, widths, start, end, rot, mk_seg, mk_off, mk_state,
     mk_hits, mk_last, mk_alt, mk_alt_n, mk_id, mk_anchor, n_ids, offset_rate, skin_pull,
     confirm_hits, switch_margin, switch_frames, surface_tolerance, clearance, recycle_after,
-    max_slide, pred,
+    max_slide, seg_markers, pred,
 ):  # fmt: skip
     """After the solve of frame t: offsets follow the skin, a marker moves to another
     segment when that one keeps fitting it better (Schubert et al. 2015), markers never
@@ -955,6 +925,14 @@ def update_markers(
             continue
         s, err = best_surface(z, start, end, widths)
         if err > surface_tolerance:
+            continue
+        # a segment takes at most one marker more than the template puts on it (counting
+        # markers seen lately): the rest are reflections and ghosts
+        on_segment = 0
+        for k in range(mk_seg.shape[0]):
+            if mk_seg[k] == s and mk_last[k] > t - recycle_after:
+                on_segment += 1
+        if on_segment > seg_markers[s]:
             continue
         slot = _free_slot(mk_state, mk_last, t, recycle_after)
         if slot < 0:
@@ -1093,7 +1071,7 @@ def finish_frame(
         t, obs, pair_obs, pair_mk, sk.body, sk.bones, sk.widths, start, end, rot, mk.seg,
         mk.off, mk.state, mk.hits, mk.last, mk.alt, mk.alt_n, mk.ids, mk.anchor, state[1],
         cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin, cfg.switch_frames,
-        cfg.surface_tolerance, cfg.clearance, cfg.recycle, cfg.max_slide, pred,
+        cfg.surface_tolerance, cfg.clearance, cfg.recycle, cfg.max_slide, sk.markers, pred,
     )  # fmt: skip
 
     labeled = 0

@@ -14,7 +14,17 @@ from tracker.template import Skeleton
 
 __all__ = ["SkeletonArrays"]
 
-_FIELDS = ("parent", "body", "bones", "widths", "body_seg", "body_parent", "anc", "limits")
+_FIELDS = (
+    "parent",
+    "body",
+    "bones",
+    "widths",
+    "body_seg",
+    "body_parent",
+    "anc",
+    "limits",
+    "markers",
+)
 KernelSkeleton = namedtuple("KernelSkeleton", _FIELDS)
 
 
@@ -23,7 +33,7 @@ class SkeletonArrays:
     """Per segment: ``parent``, ``body``, ``bones`` (rest direction x length), ``widths``.
     Per body: ``body_seg`` (its segment, -1 for the root), ``body_parent`` (-1 for the root),
     ``anc`` (the body and its ancestors up to the root, padded with -1) and ``limits``
-    (3, 2) in radians."""
+    (3, 2) in radians. ``markers`` is the template's marker count per segment."""
 
     parent: np.ndarray
     body: np.ndarray
@@ -33,6 +43,7 @@ class SkeletonArrays:
     body_parent: np.ndarray
     anc: np.ndarray
     limits: np.ndarray
+    markers: np.ndarray  # per segment: how many markers the template says it carries
 
     def for_kernels(self) -> KernelSkeleton:
         """The same arrays as a namedtuple, which compiled kernels take as one argument."""
@@ -83,4 +94,5 @@ class SkeletonArrays:
             body_parent=body_parent,
             anc=anc,
             limits=limits,
+            markers=tpl.marker_counts.astype(np.int64),
         )

@@ -66,7 +66,7 @@ class TrackerSettings:
     switch_margin: float = 0.01  # m a segment must fit better by, to take a marker
     switch_frames: int = 50  # frames it must keep fitting better
     cy_cap: float = 0.1  # m, CY terms are capped at cy_cap^2 (a far ghost is one miss)
-    extra_markers: int = 4  # marker slots beyond the template's marker count
+    extra_markers: int = 20  # marker slots beyond the template's marker count
     refit_every: int = 10  # frames between pulls of uncovered limbs into unlabeled points
     refit_iterations: int = 4
     cloud_weight: float = 1.0  # weight of unlabeled points' cylinder distance in that pull
@@ -202,14 +202,13 @@ KernelSettings = namedtuple(
     "KernelSettings",
     "gate n_iter damping huber limit_weight offset_rate skin_pull surface_tolerance clearance "
     "confirm_hits switch_margin switch_frames cy_cap refit_every refit_iterations cloud_weight "
-    "memory refit_memory recycle min_pairs refit_reach max_slide",
+    "memory recycle min_pairs refit_reach max_slide",
 )
 
 
 def _kernel_settings(cfg: TrackerSettings, rate: float) -> KernelSettings:
     frames = {
         "memory": max(1, int(round(cfg.attach_memory * rate))),
-        "refit_memory": max(1, int(round(0.3 * rate))),
         "recycle": int(2.0 * rate),  # a marker lost this long may give its slot to a new one
         "min_pairs": MIN_PAIRS,
     }
@@ -256,7 +255,8 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     state = np.array([-(10**9), cap], dtype=np.int64)  # last refit frame, next marker id
     points, offsets = rec.points, rec.offsets
     lost_for, reinits = 0, 0
-    enough = max(MIN_PAIRS, cap // 2)  # points needed to start again after losing the body
+    # points needed to start again after losing the body: half the template's markers
+    enough = max(MIN_PAIRS, int(skeleton.template.marker_counts.sum()) // 2)
     for t in range(t0, n_t):
         obs = points[offsets[t] : offsets[t + 1]]
         if lost_for >= LOST_FRAMES and len(obs) >= enough:  # the body is back: start again
