@@ -36,20 +36,25 @@ def test_sheep_manual_guess_scores_clearly_worse_than_ground_truth(sheep_recordi
 
 
 def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_most(small):
-    """Each of the sheep's 24 parameters scaled by 0.6 and 1.6 alone. Issue 3 asks for all
-    24; today 22 rise on this recording (see README, "Is the loss informative?")."""
-    rec = small["sheep"]
-    truth = rec.truth.skeleton()
+    """Each of the sheep's 24 parameters scaled by 0.6 and 1.6 alone, loss averaged over the
+    two small-profile recordings (Eq. 12). Issue 3 asks for all 24; today 22 rise (see
+    README, "Is the loss informative?")."""
+    recs = [small["sheep"], simulate_recording("sheep", 1, "small", seed=0)]
+    truth = recs[0].truth.skeleton()
     tpl = truth.template
     b = truth.parameters()
-    base = track(rec, truth).loss
+
+    def loss(params):
+        return np.mean([track(rec, tpl.skeleton(params)).loss for rec in recs])
+
+    base = loss(b)
     rises = []
     for j in range(tpl.n_parameters):
         moved = []
         for factor in (0.6, 1.6):
             c = b.copy()
             c[j] *= factor
-            moved.append(track(rec, tpl.skeleton(c)).loss)
+            moved.append(loss(c))
         rises.append(np.mean(moved) > base)
     assert sum(rises) >= 22, [n for n, r in zip(tpl.parameter_names, rises, strict=True) if not r]
 

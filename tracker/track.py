@@ -37,7 +37,7 @@ __all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
 
 # Weights of Eq. 4 over (f-hat, CY, UO, COV), set once for all bodies; see README
 # ("Choosing alpha") for how.
-ALPHA = (1.0, 0.075, 0.025, 0.025)
+ALPHA = (1.0, 0.14, 0.05, 0.06)
 OBJECTIVES = ("eq4", "eq3")
 TERMS = ("fhat", "cy", "uo", "cov")
 
