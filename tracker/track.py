@@ -8,11 +8,12 @@ For bone parameters B (a :class:`~tracker.template.Skeleton`) the tracker:
 2. per frame (after Meyer et al. 2014): predicts every marker from the configuration
    extrapolated at constant velocity, associates observations to markers with the Hungarian
    method and a gating distance (an observation too far from every prediction stays
-   unlabeled), solves C_t by Gauss-Newton on the squared marker residuals plus the
-   joint-limit cost l(C_t) (Eq. 3's f-hat), lets each marker's offset follow the skin,
-   moves a marker to another segment when that one keeps explaining it better, keeps lost
-   markers predicted so they are re-acquired when they reappear, and makes new markers
-   from points that keep appearing on a cylinder surface;
+   unlabeled; markers lost for a while get a second, wider chance), solves C_t by
+   Levenberg-Marquardt on the squared marker residuals plus the joint-limit cost l(C_t)
+   (Eq. 3's f-hat), lets each marker's offset follow the skin, moves a marker to another
+   segment when that one keeps explaining it better, pulls limbs towards unlabeled points
+   near the body so that their markers are re-acquired, makes new markers from points that
+   keep appearing on a cylinder surface, and starts again when the body was lost;
 3. scores every frame with f-hat, CY (Eq. 7), UO (share of unlabeled observations) and COV
    (share of segments with no marker seen in the last second), and averages over a fixed
    frame range: Eq. 4 is alpha . F, Eq. 3 is f-hat alone.
@@ -67,7 +68,7 @@ class TrackerSettings:
     switch_frames: int = 50  # frames it must keep fitting better
     cy_cap: float = 0.1  # m, CY terms are capped at cy_cap^2 (a far ghost is one miss)
     extra_markers: int = 20  # marker slots beyond the template's marker count
-    refit_every: int = 10  # frames between pulls of uncovered limbs into unlabeled points
+    refit_every: int = 10  # frames between pulls of limbs towards unlabeled points
     refit_iterations: int = 4
     cloud_weight: float = 1.0  # weight of unlabeled points' cylinder distance in that pull
     refit_reach: float = 0.08  # m from a cylinder surface for an unlabeled point to pull
@@ -185,9 +186,12 @@ def _associate(d2, in_use, mk, t, cfg):
     rows, cols = linear_sum_assignment(d2)
     ok = d2[rows, cols] < cfg.gate**2
     pair_obs, pair_mk = rows[ok], in_use[cols[ok]]
-    lost = np.flatnonzero((mk.state[in_use] == CONFIRMED) & (mk.last[in_use] < t - 1))
-    lost = np.setdiff1d(lost, cols[ok])
-    left = np.setdiff1d(np.arange(d2.shape[0]), pair_obs)
+    lost = (mk.state[in_use] == CONFIRMED) & (mk.last[in_use] < t - 1)
+    lost[cols[ok]] = False
+    lost = np.flatnonzero(lost)
+    left = np.ones(d2.shape[0], dtype=bool)
+    left[pair_obs] = False
+    left = np.flatnonzero(left)
     if len(lost) and len(left):
         sub = d2[np.ix_(left, lost)]
         r2, c2 = linear_sum_assignment(sub)
