@@ -1,0 +1,113 @@
+"""The optimizer plugin interface: ask/tell, in the spirit of Optuna's samplers.
+
+A plugin subclasses :class:`Optimizer` and implements two hooks:
+
+* ``_ask()`` (called by the runner whenever it has budget left) returns a :class:`Trial`;
+* ``_tell(trial, loss, info)`` (called once per evaluated trial, in the order trials were
+  asked) receives the loss.
+
+Optional: ``chooses_instances = True`` if the optimizer picks the instance of each trial
+itself (SMAC's racing); otherwise the runner evaluates every instance and tells the mean
+(Eq. 12). ``incumbent()`` defaults to the best configuration told so far.
+The public ``ask``/``tell`` live here and validate (a NaN loss, an unknown trial, a
+configuration outside the space are clear errors), so no plugin can skip the checks.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+from ConfigSpace import Configuration, ConfigurationSpace
+
+from bonebench.errors import BonebenchError
+
+__all__ = ["Optimizer", "OptimizerError", "Trial"]
+
+
+class OptimizerError(BonebenchError, ValueError):
+    """An optimizer was used wrongly, or returned something invalid."""
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One suggestion: a configuration (plain dict), and the instance when the optimizer
+    chooses instances; ``id`` counts from 0 in ask order."""
+
+    id: int
+    config: dict
+    instance: str | None = None
+    extra: dict = field(default_factory=dict, compare=False)  # the plugin's own bookkeeping
+
+
+class Optimizer(ABC):
+    """Base class of every optimizer plugin. ``primary_import`` names the wrapped library,
+    whose version the runner records."""
+
+    name: str = "optimizer"
+    primary_import: str | None = None
+    chooses_instances: bool = False
+
+    def __init__(self, space: ConfigurationSpace, instances=("default",), seed: int = 0, **options):
+        if not isinstance(seed, int):
+            raise OptimizerError(f"{self.name}: seed must be an int, got {seed!r}")
+        self.space = space
+        self.instances = tuple(instances)
+        self.seed = seed
+        self.options = options
+        self._next_id = 0
+        self._pending: dict[int, Trial] = {}
+        self._history: list[tuple[Trial, float]] = []
+
+    # ----- hooks --------------------------------------------------------------------------
+    @abstractmethod
+    def _ask(self, trial_id: int) -> Trial:
+        """Suggest the next trial (use ``trial_id`` as its id)."""
+
+    @abstractmethod
+    def _tell(self, trial: Trial, loss: float, info: dict) -> None:
+        """Learn from the loss of ``trial`` (``inf`` for a crashed evaluation)."""
+
+    # ----- public, validated ----------------------------------------------------------------
+    def ask(self) -> Trial:
+        trial = self._ask(self._next_id)
+        if trial.id != self._next_id:
+            raise OptimizerError(f"{self.name}: asked trial {self._next_id}, got id {trial.id}")
+        try:
+            Configuration(self.space, values=dict(trial.config))
+        except Exception as exc:
+            raise OptimizerError(
+                f"{self.name}: suggested an invalid configuration: {exc}"
+            ) from None
+        if trial.instance is not None and trial.instance not in self.instances:
+            raise OptimizerError(f"{self.name}: suggested unknown instance {trial.instance!r}")
+        self._next_id += 1
+        self._pending[trial.id] = trial
+        return trial
+
+    def tell(self, trial: Trial, loss: float, info: dict | None = None) -> None:
+        if trial.id not in self._pending:
+            raise OptimizerError(f"{self.name}: trial {trial.id} was not asked or is told twice")
+        try:
+            loss = float(loss)
+        except (TypeError, ValueError):
+            raise OptimizerError(f"{self.name}: loss {loss!r} is not a number") from None
+        if math.isnan(loss):
+            raise OptimizerError(f"{self.name}: loss of trial {trial.id} is NaN")
+        del self._pending[trial.id]
+        self._history.append((trial, loss))
+        self._tell(trial, loss, dict(info or {}))
+
+    def incumbent(self) -> dict | None:
+        """Best configuration so far (lowest mean loss over what was told of it)."""
+        by_config: dict[tuple, list[float]] = {}
+        configs = {}
+        for trial, loss in self._history:
+            key = tuple(sorted(trial.config.items()))
+            by_config.setdefault(key, []).append(loss)
+            configs[key] = trial.config
+        if not by_config:
+            return None
+        best = min(by_config, key=lambda k: sum(by_config[k]) / len(by_config[k]))
+        return dict(configs[best])

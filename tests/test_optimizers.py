@@ -1,0 +1,114 @@
+"""Optimizer plugins: validated ask/tell, the registry, seeds, and real optimization."""
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from benchmarks import Branin, Hartmann6
+from optimizers import OptimizerError, available, get_optimizer, register
+from optimizers.loop import optimize
+from optimizers.random_search import RandomSearch
+
+SEEDS = (0, 1, 2)
+
+
+def _best(name, bench, budget, seed):
+    opt = get_optimizer(name)(bench.configuration_space(), bench.instances, seed=seed)
+    return min(s.loss for s in optimize(bench, opt, budget))
+
+
+def test_builtins_are_registered():
+    assert {"random", "tpe", "skopt-gp", "skopt-gp-lcb"} <= set(available())
+
+
+@pytest.mark.parametrize("name", ["tpe", "skopt-gp"])
+@pytest.mark.parametrize("bench, budget", [(Branin(), 30), (Hartmann6(), 40)])
+def test_optimizer_beats_random_search_at_equal_budget(name, bench, budget):
+    ours = np.median([_best(name, bench, budget, s) for s in SEEDS])
+    rand = np.median([_best("random", bench, budget, s) for s in SEEDS])
+    gap = bench.optimum - rand  # how far random search stays from the optimum
+    assert ours < rand + 0.25 * gap  # closes at least a quarter of random search's gap
+
+
+@pytest.mark.parametrize("name", ["random", "tpe", "skopt-gp"])
+def test_same_seed_gives_the_same_trace(name):
+    bench = Branin()
+    a = [
+        s.config
+        for s in optimize(bench, get_optimizer(name)(bench.configuration_space(), seed=5), 12)
+    ]
+    b = [
+        s.config
+        for s in optimize(bench, get_optimizer(name)(bench.configuration_space(), seed=5), 12)
+    ]
+    assert a == b
+
+
+def test_nan_loss_and_unknown_trials_are_refused():
+    opt = RandomSearch(Branin().configuration_space(), seed=0)
+    trial = opt.ask()
+    with pytest.raises(OptimizerError, match="NaN"):
+        opt.tell(trial, float("nan"))
+    opt.tell(trial, 1.0)
+    with pytest.raises(OptimizerError, match="told twice"):
+        opt.tell(trial, 1.0)
+
+
+def test_a_crashed_evaluation_told_as_inf_keeps_the_optimizer_going():
+    bench = Branin()
+    for name in ("tpe", "skopt-gp"):
+        opt = get_optimizer(name)(bench.configuration_space(), seed=0)
+        for i in range(12):
+            trial = opt.ask()
+            opt.tell(trial, float("inf") if i % 4 == 0 else bench.evaluate(trial.config).loss)
+        assert opt.incumbent() is not None
+
+
+def test_registry_refuses_a_second_class_under_a_taken_name():
+    with pytest.raises(OptimizerError, match="taken"):
+
+        @register("random")
+        class Other(RandomSearch):
+            pass
+
+
+def test_plugin_outside_the_package_is_found_by_module_path(tmp_path, monkeypatch):
+    (tmp_path / "my_plugin.py").write_text(
+        textwrap.dedent(
+            """
+            from optimizers import Optimizer, Trial
+
+            class Corner(Optimizer):
+                name = "corner"
+                def _ask(self, trial_id):
+                    return Trial(trial_id, {n: h.lower for n, h in self.space.items()})
+                def _tell(self, trial, loss, info):
+                    self.last = loss
+            """
+        )
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    cls = get_optimizer("my_plugin:Corner")
+    bench = Branin()
+    steps = optimize(bench, cls(bench.configuration_space(), seed=0), 3)
+    assert [s.config for s in steps] == [{"x1": -5.0, "x2": 0.0}] * 3
+
+
+def test_unknown_optimizer_name_lists_the_known_ones():
+    with pytest.raises(OptimizerError, match="known: .*random"):
+        get_optimizer("annealing")
+
+
+def test_the_plugin_page_example_runs_as_written(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "plugins.md").read_text()
+    code = page.split("```python\n", 1)[1].split("```", 1)[0]
+    assert len(code.splitlines()) < 60
+    (tmp_path / "page_plugin.py").write_text(code)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    bench = Branin()
+    cls = get_optimizer("page_plugin:LocalSearch")
+    best = min(s.loss for s in optimize(bench, cls(bench.configuration_space(), seed=0), 40))
+    assert best < 1.5  # Branin's minimum is 0.398; random points average about 50
