@@ -28,7 +28,7 @@ def register(name: str):
 
 
 def _load_builtins() -> None:
-    from optimizers import random_search, skopt_gp, tpe  # noqa: F401  (they register)
+    from optimizers import random_search, skopt_gp, smac, tpe  # noqa: F401  (they register)
 
 
 def available() -> list[str]:

@@ -1,0 +1,91 @@
+"""SMAC3 (Hutter et al. 2011) with recordings as instances: it races each challenger on 1,
+2, 4, ... of the incumbent's recordings and rejects bad skeletons after one or two, which
+is what the paper credits for SMAC's lead (Section V).
+
+Traps handled (see ../shared/reference/optimizers.md): the hyperparameter-optimization
+facade would use only the first three instances (``max_config_calls`` defaults to 3), so it
+is set to the number of recordings; the initial design is ``n_initial`` points (the
+facade's default, 10 per dimension, assumes a trial count we do not set); SMAC blocks on
+``input()`` when an output folder holds another run, so every run gets its own folder and
+``overwrite=True``. ``smac-ucb`` uses the
+confidence bound (SMAC's LCB, the minimising form of UCB) instead of expected improvement.
+"""
+
+import tempfile
+
+import numpy as np
+from smac import HyperparameterOptimizationFacade as HPO
+from smac import Scenario
+from smac.acquisition.function import LCB
+from smac.runhistory.dataclasses import TrialInfo, TrialValue
+from smac.runhistory.enumerations import StatusType
+
+from optimizers.base import Optimizer, Trial
+from optimizers.registry import register
+
+
+def _unused_target(config, instance, seed=0):  # ask/tell only; SMAC never calls it
+    raise RuntimeError("SMAC is driven by ask/tell here")
+
+
+@register("smac")
+class SMAC(Optimizer):
+    name = "smac"
+    primary_import = "smac"
+    chooses_instances = True
+
+    def __init__(self, space, instances=("default",), seed=0, output_directory=None,
+                 crash_cost=1.0, n_initial=10, **options):  # fmt: skip
+        super().__init__(space, instances, seed, **options)
+        out = output_directory or tempfile.mkdtemp(prefix="bonebench-smac-")
+        scenario = Scenario(
+            space,
+            deterministic=True,
+            n_trials=10**9,  # the runner's frame budget decides when to stop
+            instances=list(self.instances),
+            seed=seed,
+            output_directory=out,
+            name=f"{self.name}-{seed}",
+            crash_cost=crash_cost,
+        )
+        intensifier = HPO.get_intensifier(scenario, max_config_calls=len(self.instances))
+        # the facade's default initial design is 10 points per dimension, capped by n_trials;
+        # with a frame budget instead of n_trials that would be 240 random skeletons
+        extra = {
+            "acquisition_function": self._acquisition(scenario),
+            "initial_design": HPO.get_initial_design(scenario, n_configs=n_initial),
+        }
+        extra = {k: v for k, v in extra.items() if v is not None}
+        self._smac = HPO(
+            scenario, _unused_target, intensifier=intensifier, overwrite=True, logging_level=40,
+            **extra,
+        )  # fmt: skip
+        self._infos: dict[int, TrialInfo] = {}
+
+    def _acquisition(self, scenario):
+        return None  # expected improvement, SMAC's default
+
+    def _ask(self, trial_id):
+        info = self._smac.ask()
+        self._infos[trial_id] = info
+        return Trial(trial_id, dict(info.config), instance=info.instance)
+
+    def _tell(self, trial, loss, info):
+        crashed = not np.isfinite(loss)
+        value = TrialValue(
+            cost=self._smac.scenario.crash_cost if crashed else loss,
+            status=StatusType.CRASHED if crashed else StatusType.SUCCESS,
+        )
+        self._smac.tell(self._infos.pop(trial.id), value)
+
+    def incumbent(self):
+        inc = self._smac.intensifier.get_incumbent()
+        return None if inc is None else dict(inc)
+
+
+@register("smac-ucb")
+class SMACUCB(SMAC):
+    name = "smac-ucb"
+
+    def _acquisition(self, scenario):
+        return LCB(beta=2.0)
