@@ -6,8 +6,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-import numpy as np
-
 __all__ = ["Step", "optimize"]
 
 
@@ -40,7 +38,3 @@ def optimize(benchmark, optimizer, budget: float, evaluation_seed: int = 0) -> l
                  ask_time + time.process_time() - t0)
         )  # fmt: skip
     return steps
-
-
-def best_so_far(steps: list[Step]) -> np.ndarray:
-    return np.minimum.accumulate([s.loss for s in steps])

@@ -11,6 +11,7 @@ file, bit for bit.
 from __future__ import annotations
 
 import dataclasses
+import json
 import zlib
 from pathlib import Path
 
@@ -20,7 +21,7 @@ from tracker.datasets import ARTIFACTS, DATASETS, PROFILES, TINY_DURATION, Artif
 from tracker.markers import marker_trajectories, place_markers
 from tracker.motion import simulate_motion
 from tracker.occlusion import camera_rig, dropout_mask, visibility
-from tracker.recording import GroundTruth, Recording, load_recording, save_recording
+from tracker.recording import GroundTruth, Recording, save_recording
 from tracker.template import Skeleton, load_template
 
 SIMULATOR_VERSION = 3
@@ -165,8 +166,10 @@ def simulate_recording(
 
 
 def _same_settings(path: Path, meta: dict) -> bool:
+    """Whether the file at ``path`` was made with these settings; reads only its metadata."""
     try:
-        old = load_recording(path).meta
+        with np.load(path, allow_pickle=False) as z:
+            old = json.loads(str(z["meta"]))
     except Exception:  # unreadable or partial: make it again
         return False
     keys = ("simulator_version", "dataset", "index", "profile", "seed", "artifacts")

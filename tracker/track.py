@@ -42,7 +42,7 @@ ALPHA = (1.0, 0.14, 0.05, 0.06)
 OBJECTIVES = ("eq4", "eq3")
 TERMS = ("fhat", "cy", "uo", "cov")
 
-FREE, TENTATIVE, CONFIRMED = kernels.FREE, kernels.TENTATIVE, kernels.CONFIRMED
+CONFIRMED = kernels.CONFIRMED
 MIN_PAIRS = 3
 LOST_FRAMES = 10  # frames without a usable association before the body counts as lost
 
