@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 STUDY  ?= default
 
-.PHONY: install test lint reproduce bench clean
+.PHONY: install test lint smoke reproduce bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -20,6 +20,13 @@ lint: $(STAMP)
 
 test: lint
 	$(BIN)/pytest
+	$(MAKE) smoke
+
+# The whole pipeline on the tiny body: every built-in optimizer, two seeds (a few minutes).
+# A fresh results/smoke each time, so CI always runs it from the start.
+smoke: $(STAMP)
+	rm -rf results/smoke
+	$(BIN)/bonebench run studies/smoke.toml --results results/smoke
 
 # The main job. Until the runner and the analysis land (issues 4 and 5) it makes the
 # default-profile synthetic datasets and a picture of each; reruns skip what exists.
@@ -33,6 +40,7 @@ bench: $(STAMP)
 	$(BIN)/bonebench bench tracker
 	$(BIN)/bonebench bench kinematics
 	$(BIN)/bonebench bench simulate
+	$(BIN)/bonebench bench optimizers
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -129,6 +129,11 @@ class Benchmark(ABC):
             },
         )
 
+    def nominal_cost(self, instance: str) -> float:
+        """What one evaluation on ``instance`` normally costs; a crashed evaluation is
+        charged this, so a run of crashes still spends its budget."""
+        return 1.0
+
     @property
     def meta(self) -> dict:
         space = self._space()

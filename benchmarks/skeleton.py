@@ -119,6 +119,9 @@ class SkeletonBenchmark(Benchmark):
         }
         return Evaluation(result.loss, float(result.frames_tracked), info)
 
+    def nominal_cost(self, instance):
+        return float(self._by_name[instance].n_frames)
+
     @property
     def meta(self):
         return {

@@ -98,10 +98,27 @@ def _read_params(path, template):
 
 
 def _bench(args) -> int:
-    from tracker.bench import run_benchmark
+    if args.what == "optimizers":
+        from optimizers.bench import run_benchmark
+    else:
+        from tracker.bench import run_benchmark
 
     _print(run_benchmark(args.what), args.json)
     return 0
+
+
+def _run(args) -> int:
+    from runner import load_study, run_study
+
+    study = load_study(args.study, name=args.name)
+    summary = run_study(
+        study, root=args.results, scheduler=args.scheduler, workers=args.workers,
+        progress=not args.quiet,
+    )  # fmt: skip
+    print(summary.line(study.name))
+    for where, why in summary.failed.items():
+        print(f"  failed: {where}: {why}")
+    return 1 if summary.failed else 0
 
 
 def _print(summary: dict, as_json: bool) -> None:
@@ -149,9 +166,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_track)
 
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
-    p.add_argument("what", choices=["kinematics", "simulate", "tracker", "loss"])
+    p.add_argument("what", choices=["kinematics", "simulate", "tracker", "loss", "optimizers"])
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=_bench)
+
+    p = sub.add_parser("run", help="run a study (resumes; local pool or a Dask cluster)")
+    p.add_argument("study", help="study file, e.g. studies/smoke.toml")
+    p.add_argument("--results", default=None, help="results folder (default results/<name>)")
+    p.add_argument("--name", default=None, help="study name (default: the file's)")
+    p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
     return parser
 
 

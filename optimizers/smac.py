@@ -37,7 +37,10 @@ class SMAC(Optimizer):
     def __init__(self, space, instances=("default",), seed=0, output_directory=None,
                  crash_cost=1.0, n_initial=10, **options):  # fmt: skip
         super().__init__(space, instances, seed, **options)
-        out = output_directory or tempfile.mkdtemp(prefix="bonebench-smac-")
+        if output_directory is None:  # removed with the optimizer (SMAC's files are scratch)
+            self._scratch = tempfile.TemporaryDirectory(prefix="bonebench-smac-")
+            output_directory = self._scratch.name
+        out = output_directory
         scenario = Scenario(
             space,
             deterministic=True,

@@ -1,0 +1,243 @@
+"""One run: ask, evaluate, tell until the budget (in cost units, frames for the skeleton
+benchmark) is spent, appending every evaluation to ``trace.jsonl``.
+
+A run always executes in its own interpreter (``python -m runner.execute ROOT SPEC``),
+started by the scheduler with ``PYTHONHASHSEED=0`` and one thread per numeric library, so
+that SMAC (whose trace depends on the hash seed) is reproducible, and a run that segfaults
+or is killed fails alone. Resuming replays the trace through ``ask``/``tell``: every replayed
+suggestion must equal the recorded one, or the run stops with a clear error (the trace is
+left as it is).
+
+Faults: an evaluation that raises is recorded with status ``crashed`` and told to the
+optimizer as the worst loss of the run so far (``1.0`` before any loss is known); it costs
+the instance's nominal cost (the recording's frames), so the budget still runs out. An
+optimizer that raises fails its run: the traceback goes to ``error.txt`` and
+``result.json`` says ``failed``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from pathlib import Path
+
+from runner.environment import environment
+from runner.study import RunSpec, StudyError
+from runner.trace import TraceWriter, read_trace, repair_torn_tail
+
+__all__ = ["execute_run", "make_benchmark"]
+
+FIRST_CRASH_LOSS = 1.0
+
+
+class ReplayError(StudyError):
+    """Resuming a run, the optimizer did not suggest what the trace recorded."""
+
+
+class OptimizerCrash(Exception):
+    """The optimizer raised in ask or tell."""
+
+
+def recordings_folder(root: Path, profile: str, data_seed: int) -> Path:
+    return Path(root) / "recordings" / f"{profile}-seed{data_seed}"
+
+
+def make_benchmark(spec: RunSpec, root: Path):
+    """The benchmark a run optimizes; skeleton recordings are read from (or, if absent,
+    simulated into) ``<root>/recordings/<profile>-seed<data seed>/<dataset>/``."""
+    from benchmarks import Branin, Hartmann6, ShiftedQuadratic, SkeletonBenchmark
+
+    if spec.benchmark == "branin":
+        return Branin(**spec.benchmark_options)
+    if spec.benchmark == "hartmann6":
+        return Hartmann6(**spec.benchmark_options)
+    if spec.benchmark == "shifted-quadratic":
+        return ShiftedQuadratic(**spec.benchmark_options)
+    if ":" in spec.benchmark:  # a user's Benchmark subclass, 'module:Class'
+        import importlib
+
+        module, _, attr = spec.benchmark.partition(":")
+        return getattr(importlib.import_module(module), attr)(**spec.benchmark_options)
+    from tracker.simulate import simulate_dataset
+
+    paths = simulate_dataset(
+        spec.dataset, recordings_folder(root, spec.profile, spec.data_seed), spec.profile,
+        spec.data_seed,
+    )  # fmt: skip
+    if spec.recording is not None:
+        paths = [p for p in paths if p.stem == spec.recording]
+    return SkeletonBenchmark(
+        spec.dataset, objective=spec.objective, start_frame=spec.start_frame,
+        profile=spec.profile, seed=spec.data_seed, recordings=paths, **spec.benchmark_options,
+    )  # fmt: skip
+
+
+def _write_json(path: Path, obj: dict) -> None:
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(obj, indent=1, sort_keys=True, default=str) + "\n")
+    os.replace(tmp, path)
+
+
+def _components(info: dict) -> dict:
+    """Mean loss components of an evaluation (over its instances, if several)."""
+    per = list(info["instances"].values()) if "instances" in info else [info]
+    keys = [k for k in per[0] if k.startswith("mean_")]
+    return {k[5:]: sum(p[k] for p in per) / len(per) for k in keys}
+
+
+def _check_run_json(folder: Path, spec: RunSpec, bench) -> None:
+    path = folder / "run.json"
+    if path.exists():
+        old = RunSpec.from_dict(json.loads(path.read_text())["spec"])
+        differ = old.same_run(spec)
+        if differ:
+            raise StudyError(
+                f"{folder}: holds a run with other settings ({', '.join(differ)}); give the "
+                "study another name or move that folder away"
+            )
+        return
+    _write_json(path, {
+        "format": 1, "spec": spec.as_dict(), "benchmark": bench.meta,
+        "environment": environment(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    })  # fmt: skip
+
+
+def _replay(opt, records, folder):
+    for rec in records:
+        trial = opt.ask()
+        if trial.config != rec["config"] or trial.instance != rec["instance"]:
+            raise ReplayError(
+                f"{folder}: resuming, {opt.name} suggested {trial.config} on "
+                f"{trial.instance} as trial {trial.id}, but the trace recorded "
+                f"{rec['config']} on {rec['instance']}; the optimizer is not deterministic "
+                "for this seed, so the run cannot be resumed (its trace is kept as it is)"
+            )
+        opt.tell(trial, rec["told_loss"], rec.get("info") or {})
+
+
+def execute_run(spec: RunSpec, root: str | Path) -> dict:
+    """Run (or resume, or skip if finished) one run; returns its ``result.json`` content."""
+    from optimizers.registry import get_optimizer
+
+    root = Path(root)
+    folder = root / spec.path
+    folder.mkdir(parents=True, exist_ok=True)
+    trace_path = folder / "trace.jsonl"
+    started = time.perf_counter()
+    bench = make_benchmark(spec, root)
+    _check_run_json(folder, spec, bench)
+    repair_torn_tail(trace_path)
+    records = read_trace(trace_path)
+    spent = sum(r["cost"] for r in records)
+    result = {"status": "running", "replayed": len(records)}
+    try:
+        try:
+            opt = get_optimizer(spec.optimizer)(
+                bench.configuration_space(spec.seed), bench.instances, seed=spec.seed,
+                **spec.optimizer_options,
+            )  # fmt: skip
+            _replay(opt, records, folder)
+        except ReplayError:
+            raise
+        except Exception as exc:
+            raise OptimizerCrash(exc) from exc
+        worst = max((r["told_loss"] for r in records), default=None)
+        with TraceWriter(trace_path) as out:
+            while spent < spec.budget:
+                rec = _step(opt, bench, spec, worst)
+                spent += rec["cost"]
+                rec["spent"] = spent
+                tell_exc = rec.pop("tell_error_exc", None)
+                out.append(rec)  # recorded even when tell failed: nothing evaluated is lost
+                records.append(rec)
+                worst = rec["told_loss"] if worst is None else max(worst, rec["told_loss"])
+                if tell_exc is not None:
+                    raise OptimizerCrash(tell_exc) from tell_exc
+        result["status"] = "finished"
+    except ReplayError as exc:
+        result.update(status="failed", error=str(exc))
+    except OptimizerCrash as crash:
+        exc = crash.__cause__ or crash.args[0]
+        with open(folder / "error.txt", "a") as f:
+            f.write(f"--- {time.strftime('%Y-%m-%dT%H:%M:%S%z')} optimizer {spec.optimizer}\n")
+            f.write("".join(traceback.format_exception(exc)))
+        result.update(status="failed", error=f"{type(exc).__name__}: {exc}")
+    result.update(_summary(records, spec))
+    result["wall_time"] = time.perf_counter() - started
+    _write_json(folder / "result.json", result)
+    return result
+
+
+def _step(opt, bench, spec, worst) -> dict:
+    t0 = time.perf_counter()
+    try:
+        trial = opt.ask()
+    except Exception as exc:
+        raise OptimizerCrash(exc) from exc
+    ask_time = time.perf_counter() - t0
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    try:
+        ev = bench.evaluate(trial.config, instance=trial.instance, seed=spec.seed)
+        loss, cost, info, status, error = ev.loss, ev.cost, ev.info, "ok", None
+        if not math.isfinite(loss):
+            raise ValueError(f"the benchmark returned a non-finite loss {loss}")
+    except Exception as exc:  # recorded, penalised, and the run goes on
+        todo = bench.instances if trial.instance is None else (trial.instance,)
+        loss, info, status = None, {}, "crashed"
+        cost = float(sum(bench.nominal_cost(i) for i in todo))
+        error = f"{type(exc).__name__}: {exc}"
+    cpu_time, wall_time = time.process_time() - cpu0, time.perf_counter() - wall0
+    told = loss if loss is not None else (worst if worst is not None else FIRST_CRASH_LOSS)
+    rec = {
+        "trial": trial.id, "config": trial.config, "instance": trial.instance,
+        "status": status, "loss": loss, "told_loss": told, "cost": cost,
+        "components": _components(info) if info else {}, "info": info,
+    }  # fmt: skip
+    if error:
+        rec["error"] = error
+    t0 = time.perf_counter()
+    try:
+        opt.tell(trial, told, info)
+        rec["incumbent"] = opt.incumbent()
+    except Exception as exc:
+        rec["tell_error"] = f"{type(exc).__name__}: {exc}"
+        rec["tell_error_exc"] = exc
+    rec.update(cpu_time=cpu_time, wall_time=wall_time, ask_time=ask_time,
+               tell_time=time.perf_counter() - t0)  # fmt: skip
+    return rec
+
+
+def _summary(records, spec) -> dict:
+    ok = [r for r in records if r["status"] == "ok"]
+    best = min(ok, key=lambda r: r["loss"]) if ok else None
+    opt_time = sum(r["ask_time"] + r["tell_time"] for r in records)
+    eval_time = sum(r["wall_time"] for r in records)
+    return {
+        "trials": len(records),
+        "crashed_evaluations": len(records) - len(ok),
+        "spent": sum(r["cost"] for r in records),
+        "budget": spec.budget,
+        "best_loss": best["loss"] if best else None,
+        "incumbent": records[-1].get("incumbent") if records else None,
+        "optimizer_time": opt_time,
+        "evaluation_time": eval_time,
+        "optimizer_share": opt_time / (opt_time + eval_time) if records else None,
+    }
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 2:
+        print("usage: python -m runner.execute RESULTS_ROOT SPEC_JSON", file=sys.stderr)
+        return 2
+    spec = RunSpec.from_dict(json.loads(argv[1]))
+    result = execute_run(spec, argv[0])
+    return 0 if result["status"] == "finished" else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""Plugins the runner tests load by 'module:Class' path in a child process: a benchmark
+whose evaluations crash in part of the space, and optimizers that crash or are not
+deterministic."""
+
+import random
+
+from benchmarks import Branin
+from optimizers.random_search import RandomSearch
+
+
+class CrashingBranin(Branin):
+    """Branin that raises for x1 > 5 (about a third of the box)."""
+
+    name = "crashing-branin"
+
+    def _evaluate(self, values, instance, seed):
+        if values["x1"] > 5.0:
+            raise RuntimeError(f"simulated tracker failure at x1={values['x1']:.3f}")
+        return super()._evaluate(values, instance, seed)
+
+
+class CrashingOptimizer(RandomSearch):
+    """Random search that raises on its sixth suggestion."""
+
+    name = "crashing"
+
+    def _ask(self, trial_id):
+        if trial_id == 5:
+            raise RuntimeError("simulated optimizer bug")
+        return super()._ask(trial_id)
+
+
+class UnseededOptimizer(RandomSearch):
+    """Random search that ignores its seed: resuming it cannot replay its trace."""
+
+    name = "unseeded"
+
+    def _ask(self, trial_id):
+        self._space.seed(random.SystemRandom().randrange(2**31))
+        return super()._ask(trial_id)
