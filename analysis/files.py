@@ -1,0 +1,19 @@
+"""Writing the analysis's text outputs (tables in three formats, the report)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["write_texts"]
+
+
+def write_texts(out_dir: Path, texts: dict[str, str]) -> list[Path]:
+    """Write each ``name: text`` into ``out_dir`` (created if needed); the paths written."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, text in texts.items():
+        path = out_dir / name
+        path.write_text(text)
+        paths.append(path)
+    return paths
