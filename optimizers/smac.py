@@ -17,6 +17,7 @@ import numpy as np
 from smac import HyperparameterOptimizationFacade as HPO
 from smac import Scenario
 from smac.acquisition.function import LCB
+from smac.model.random_forest import RandomForest
 from smac.runhistory.dataclasses import TrialInfo, TrialValue
 from smac.runhistory.enumerations import StatusType
 
@@ -57,6 +58,7 @@ class SMAC(Optimizer):
         extra = {
             "acquisition_function": self._acquisition(scenario),
             "initial_design": HPO.get_initial_design(scenario, n_configs=n_initial),
+            "model": self._model(scenario),
         }
         extra = {k: v for k, v in extra.items() if v is not None}
         self._smac = HPO(
@@ -67,6 +69,17 @@ class SMAC(Optimizer):
 
     def _acquisition(self, scenario):
         return None  # expected improvement, SMAC's default
+
+    @staticmethod
+    def _model(scenario):
+        """The facade's random forest (same settings as ``HPO.get_model``) on one thread:
+        its default, all cores through joblib threads, spends a third of each ask waiting
+        on the pool and competes with the other runs of a study for the same cores."""
+        return RandomForest(
+            scenario.configspace, log_y=True, n_trees=10, bootstrapping=True,
+            ratio_features=1.0, min_samples_split=2, min_samples_leaf=1, max_depth=2**20,
+            instance_features=scenario.instance_features, seed=scenario.seed, n_jobs=1,
+        )  # fmt: skip
 
     def _ask(self, trial_id):
         info = self._smac.ask()
