@@ -27,14 +27,14 @@ test: lint
 smoke: $(STAMP)
 	rm -rf results/smoke
 	$(BIN)/bonebench run studies/smoke.toml --results results/smoke
+	$(BIN)/bonebench analyze results/smoke
 
-# The main job. Until the runner and the analysis land (issues 4 and 5) it makes the
-# default-profile synthetic datasets and a picture of each; reruns skip what exists.
+# The main job: the default study (resumes: finished runs are skipped), then the analysis
+# (validation is cached). The report is results/$(STUDY)/report/report.html. A failed run
+# does not stop the analysis (the report counts it), but make still exits non-zero.
 reproduce: $(STAMP)
-	$(BIN)/bonebench simulate --dataset all --profile default --out results/$(STUDY)/recordings
-	$(BIN)/bonebench show results/$(STUDY)/recordings/sheep/sheep_00.npz --out results/$(STUDY)/sheep_00.png
-	$(BIN)/bonebench show results/$(STUDY)/recordings/female/female_00.npz --out results/$(STUDY)/female_00.png
-	$(BIN)/bonebench show results/$(STUDY)/recordings/male/male_00.npz --out results/$(STUDY)/male_00.png
+	$(BIN)/bonebench run studies/$(STUDY).toml --results results/$(STUDY); status=$$?; \
+	$(BIN)/bonebench analyze results/$(STUDY) && exit $$status
 
 bench: $(STAMP)
 	$(BIN)/bonebench bench tracker

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.curves import Curve
+from analysis.files import save_figure
 from analysis.stats import (
     budget_grid,
     mean_ranks,
@@ -200,15 +201,11 @@ def plot_fig2(
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 7), frameon=False)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    ncol = max(1, min(len(labels), 3 * n))  # about three entries per panel's width
+    rows = -(-len(labels) // ncol)
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, frameon=False)
+    fig.tight_layout(rect=(0, 0.015 + 0.04 * rows, 1, 1))
 
-    out_base = Path(out_base)
-    out_base.parent.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "pdf"):
-        path = out_base.with_name(out_base.name + f".{ext}")
-        fig.savefig(path, dpi=dpi)
-        paths.append(path)
+    paths = save_figure(fig, out_base, dpi=dpi)
     plt.close(fig)
     return paths

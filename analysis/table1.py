@@ -30,7 +30,9 @@ OPTIMIZER_LABELS = {
     "smac-ucb": "SMAC (UCB)",
     "spearmint": "Spearmint",
     "tpe": "TPE",
+    "spearmint-ucb": "Spearmint (UCB)",
     "skopt-gp": "skopt GP",
+    "skopt-gp-lcb": "skopt GP (LCB)",
     "random": "Random",
 }
 MISSING = "-"

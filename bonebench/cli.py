@@ -107,6 +107,16 @@ def _bench(args) -> int:
     return 0
 
 
+def _analyze(args) -> int:
+    from analysis.analyze import analyze
+
+    findings = analyze(args.results, out=args.out, workers=args.workers,
+                       progress=not args.quiet)  # fmt: skip
+    for path in findings.files.get("report", []):
+        print(path)
+    return 0
+
+
 def _run(args) -> int:
     from runner import load_study, run_study
 
@@ -178,6 +188,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("analyze", help="figures, tables and the report of a study's results")
+    p.add_argument("results", help="a study's results folder, e.g. results/default")
+    p.add_argument("--out", default=None, help="report folder (default RESULTS/report)")
+    p.add_argument("--workers", type=int, default=None, help="processes for validation")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_analyze)
     return parser
 
 

@@ -21,25 +21,39 @@ def register(name: str):
     def wrap(cls):
         if name in _BUILTIN and _BUILTIN[name] is not cls:
             raise OptimizerError(f"optimizer name {name!r} is taken by {_BUILTIN[name].__name__}")
+        home = BUILTIN_MODULES.get(name)
+        if home is not None and cls.__module__ != home:
+            raise OptimizerError(f"optimizer name {name!r} is taken by a built-in ({home})")
         _BUILTIN[name] = cls
         return cls
 
     return wrap
 
 
-def _load_builtins() -> None:
-    from optimizers import random_search, skopt_gp, smac, tpe  # noqa: F401  (they register)
+# Built-in names and the module that registers each: a run imports only its optimizer's
+# library (importing all of them costs about 2.5 s per run).
+BUILTIN_MODULES = {
+    "random": "optimizers.random_search",
+    "tpe": "optimizers.tpe",
+    "skopt-gp": "optimizers.skopt_gp",
+    "skopt-gp-lcb": "optimizers.skopt_gp",
+    "smac": "optimizers.smac",
+    "smac-ucb": "optimizers.smac",
+    "spearmint": "optimizers.spearmint",
+    "spearmint-ucb": "optimizers.spearmint",
+}
 
 
 def available() -> list[str]:
-    _load_builtins()
-    names = set(_BUILTIN) | {ep.name for ep in entry_points(group=ENTRY_POINT_GROUP)}
+    names = set(_BUILTIN) | set(BUILTIN_MODULES)
+    names |= {ep.name for ep in entry_points(group=ENTRY_POINT_GROUP)}
     return sorted(names)
 
 
 def get_optimizer(name: str) -> type[Optimizer]:
     """The optimizer class for ``name``: a built-in, an entry point, or ``module:Class``."""
-    _load_builtins()
+    if name in BUILTIN_MODULES and name not in _BUILTIN:
+        importlib.import_module(BUILTIN_MODULES[name])
     if name in _BUILTIN:
         return _BUILTIN[name]
     for ep in entry_points(group=ENTRY_POINT_GROUP):

@@ -19,7 +19,9 @@ def _best(name, bench, budget, seed):
 
 
 def test_builtins_are_registered():
-    assert {"random", "tpe", "skopt-gp", "skopt-gp-lcb", "smac", "smac-ucb"} <= set(available())
+    builtin = {"random", "tpe", "skopt-gp", "skopt-gp-lcb", "smac", "smac-ucb", "spearmint",
+               "spearmint-ucb"}  # fmt: skip
+    assert builtin <= set(available())
 
 
 def _bests(name, bench, budget):
@@ -57,7 +59,9 @@ _SMAC_HARTMANN = pytest.mark.xfail(
         ("tpe", Branin(), 30),
         ("skopt-gp", Branin(), 30),
         ("smac", Branin(), 30),
+        ("spearmint", Branin(), 30),
         ("tpe", Hartmann6(), 60),
+        ("spearmint", Hartmann6(), 60),
         ("skopt-gp", Hartmann6(), 60),
         pytest.param("smac", Hartmann6(), 60, marks=_SMAC_HARTMANN),
     ],
@@ -69,7 +73,7 @@ def test_optimizer_beats_random_search_at_equal_budget(name, bench, budget):
     assert ours < rand + 0.1 * gap  # closes at least a tenth of random search's gap
 
 
-@pytest.mark.parametrize("name", ["random", "tpe", "skopt-gp", "smac"])
+@pytest.mark.parametrize("name", ["random", "tpe", "skopt-gp", "smac", "spearmint"])
 def test_same_seed_gives_the_same_trace(name):
     """Within one interpreter; across processes SMAC's trace also depends on
     PYTHONHASHSEED (seen here: fixed hash seed, same trace; different, different)."""
@@ -97,7 +101,7 @@ def test_nan_loss_and_unknown_trials_are_refused():
 
 def test_a_crashed_evaluation_told_as_inf_keeps_the_optimizer_going():
     bench = Branin()
-    for name in ("tpe", "skopt-gp", "smac"):
+    for name in ("tpe", "skopt-gp", "smac", "spearmint"):
         opt = get_optimizer(name)(bench.configuration_space(), seed=0)
         for i in range(12):
             trial = opt.ask()

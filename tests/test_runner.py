@@ -13,7 +13,7 @@ from runner import deterministic_view, read_trace, run_study
 from runner.schedule import CHILD_ENV, PROJECT_ROOT
 from runner.study import study_from_dict
 
-DETERMINISTIC = ["random", "tpe", "skopt-gp", "smac"]
+DETERMINISTIC = ["random", "tpe", "skopt-gp", "smac", "spearmint"]
 
 
 def _study(optimizers, budget=12, seeds=1, benchmark="branin", name="t", **extra):

@@ -14,14 +14,16 @@ def _raw(**top):
     return {**base, **top}
 
 
-def test_the_smoke_study_runs_every_builtin_optimizer_on_tiny_with_two_seeds():
+def test_the_smoke_study_runs_every_builtin_optimizer_on_tiny_with_two_seeds_and_smac_sets():
     from optimizers import available
 
     study = load_study(STUDIES / "smoke.toml")
     builtin = {n for n in available() if ":" not in n}
-    assert {r.optimizer for r in study.runs} == builtin
+    main = [r for r in study.runs if r.set_name == "tiny"]
+    assert {r.optimizer for r in main} == builtin
     assert {r.dataset for r in study.runs} == {"tiny"}
-    assert len(study.runs) == 2 * len(builtin)
+    assert len(main) == 2 * len(builtin)
+    assert {r.set_name for r in study.runs} == {"tiny", "tiny-eq3", "tiny-start-00"}
 
 
 def test_a_study_expands_to_sets_times_optimizers_times_seeds():

@@ -27,7 +27,6 @@ def draw_frame(recording, frame: int | None = None, out=None) -> Path:
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.patches import Patch
 
     n = recording.n_frames
     name = recording.name or "recording"
@@ -52,10 +51,7 @@ def draw_frame(recording, frame: int | None = None, out=None) -> Path:
             ax.plot(*np.array([a, b])[:, dims].T, **_BONE, label=None if k else "bones (true)")
     handles = ax3.get_legend_handles_labels()[0]
     if bones is not None:
-        for a, b, r in zip(*bones, strict=True):
-            ax3.plot_surface(*_cylinder(a, b, r), color=_MUSCLE, alpha=0.18, linewidth=0)
-            top.fill(*_cylinder_outline(a, b, r).T, color=_MUSCLE, alpha=0.18, linewidth=0)
-        handles.append(Patch(color=_MUSCLE, alpha=0.3, label="muscle cylinders"))
+        handles.append(draw_muscles(ax3, top, bones, "muscle cylinders"))
 
     lo, hi = _bounds(pts, bones)
     floor = lo[2] > -0.1  # the data stands on (or above) z = 0
@@ -66,12 +62,7 @@ def draw_frame(recording, frame: int | None = None, out=None) -> Path:
     if floor:
         fx, fy = np.meshgrid(centre[0] + [-half, half], centre[1] + [-half, half])
         ax3.plot_surface(fx, fy, np.zeros_like(fx), color="0.6", alpha=0.15, linewidth=0)
-    ax3.set_box_aspect((1, 1, 1))
-    ax3.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="3-D view")
-    ax3.legend(handles=handles, loc="upper left", fontsize="small")
-    top.set_aspect("equal", adjustable="datalim")
-    top.set(xlabel="x (m)", ylabel="y (m)", title="top view")
-    top.grid(alpha=0.3)
+    style_views(ax3, top, handles)
     fig.suptitle(
         f"{name}: frame {t} of {n}, t = {t / recording.rate:.3f} s, {len(pts)} observations"
     )
@@ -79,6 +70,27 @@ def draw_frame(recording, frame: int | None = None, out=None) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=100)
     return out
+
+
+def style_views(ax3, top, handles) -> None:
+    """Axes, titles and legend of the 3-D view and the top view."""
+    ax3.set_box_aspect((1, 1, 1))
+    ax3.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="3-D view")
+    ax3.legend(handles=handles, loc="upper left", fontsize="small")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set(xlabel="x (m)", ylabel="y (m)", title="top view")
+    top.grid(alpha=0.3)
+
+
+def draw_muscles(ax3, top, bones, label: str):
+    """Each bone's muscle cylinder: a surface in the 3-D view, an outline from above; the
+    legend patch for them."""
+    from matplotlib.patches import Patch
+
+    for a, b, r in zip(*bones, strict=True):
+        ax3.plot_surface(*_cylinder(a, b, r), color=_MUSCLE, alpha=0.18, linewidth=0)
+        top.fill(*_cylinder_outline(a, b, r).T, color=_MUSCLE, alpha=0.18, linewidth=0)
+    return Patch(color=_MUSCLE, alpha=0.3, label=label)
 
 
 def _bones(truth, t: int):

@@ -1,0 +1,85 @@
+"""`bonebench analyze` on a small real study: validation, every output file, the cache."""
+
+import pytest
+
+from analysis.analyze import analyze, collect, curves_of
+from runner import run_study
+from runner.study import study_from_dict
+
+TINY = {"dataset": "tiny", "profile": "small"}
+
+
+@pytest.fixture(scope="module")
+def study_root(tmp_path_factory):
+    root = tmp_path_factory.mktemp("study")
+    study = study_from_dict({
+        "name": "mini", "master_seed": 3, "seeds": 2, "budget": 2000,
+        "optimizers": ["random", "smac"],
+        "sets": [
+            {**TINY},
+            {**TINY, "name": "tiny-eq3", "objective": "eq3", "optimizers": ["smac"]},
+            {**TINY, "name": "tiny-start", "per_recording": True, "recordings": [0],
+             "start_frame": True, "optimizers": ["smac"], "budget": 1000},
+        ],
+    })  # fmt: skip
+    summary = run_study(study, root, workers=2, progress=False)
+    assert not summary.failed
+    return root
+
+
+@pytest.fixture(scope="module")
+def findings(study_root):
+    return analyze(study_root, progress=False)
+
+
+def test_every_figure_table_and_report_file_is_written_and_not_empty(findings, study_root):
+    out = study_root / "report"
+    names = ["report.md", "report.html", "fig2.png", "fig2.pdf", "table1.md", "table1.tex",
+             "table1.csv", "table2.md", "table2.tex", "table2.csv", "fig3_tiny.png",
+             "fig3_tiny.pdf", "fig4_tiny.png", "fig4_tiny.pdf", "skeleton_tiny.png",
+             "tracked_tiny.png"]  # fmt: skip
+    for name in names:
+        assert (out / name).stat().st_size > 0, name
+    report = (out / "report.md").read_text()
+    for name in names[2:]:
+        if name.endswith(".png"):
+            assert f"({name})" in report, name
+    assert "<table>" in (out / "report.html").read_text()
+
+
+def test_incumbents_are_scored_on_every_recording(findings):
+    """SMAC's incumbents may have been seen on one recording; the curve holds the mean over
+    both, equal to a fresh evaluation of the same skeleton."""
+    from analysis.runs import incumbent_changes
+    from benchmarks import SkeletonBenchmark
+
+    bench = SkeletonBenchmark("tiny", profile="small")
+    rs = findings.sets["tiny"]
+    smac_runs = [r for r in rs.runs if r.spec.optimizer == "smac"]
+    for curve, run in zip(findings.curves["tiny"]["smac"], smac_runs, strict=True):
+        final = incumbent_changes(run.records)[-1][1]
+        assert curve.final == pytest.approx(bench.evaluate(final).loss, rel=1e-12)
+
+
+def test_table_one_has_every_optimizer_and_the_ground_truth(findings):
+    table = findings.numbers["table1"]
+    (row,) = table.rows
+    assert set(row.means) == {"random", "smac"}
+    assert row.references["gr.truth"] == pytest.approx(
+        findings.reference_losses["tiny"]["ground truth"]
+    )
+
+
+def test_table_two_compares_eq3_and_eq4_skeletons(findings):
+    rows = findings.numbers["table2"]
+    assert set(rows["tiny"]) == {"eq3", "eq4"}
+    assert all(rows["tiny"][k]["max"] >= rows["tiny"][k]["mean"] >= 0 for k in ("eq3", "eq4"))
+
+
+def test_a_second_analysis_tracks_nothing(findings, study_root):
+    sets, validator = collect(study_root, progress=False)
+    assert validator.tracked == 0 and not validator.pending
+    again = {n: curves_of(s, validator) for n, s in sets.items()}
+    assert [c.final for c in again["tiny"]["smac"]] == [
+        c.final for c in findings.curves["tiny"]["smac"]
+    ]
