@@ -144,8 +144,7 @@ class _Progress:
         if self.bar is not None:
             done = sum(min(v, s.budget) for s, v in zip(self.specs, self.spent.values(),
                                                          strict=True))  # fmt: skip
-            self.bar.n = done
-            self.bar.refresh()
+            self.bar.update(done - self.bar.n)  # tqdm throttles by its mininterval
 
     def _loop(self):
         while not self._stop.wait(1.0):
@@ -218,6 +217,7 @@ def run_study(
             todo.append(spec)
     if todo:
         make_benchmark(todo[0], root)  # fail early, in this process, on a broken set-up
+    todo.sort(key=lambda s: -s.budget)  # long runs first: no core idles at the end
     bar = _Progress(root, todo, progress)
     try:
         for spec, result in _dispatch(todo, root, scheduler, workers):

@@ -90,9 +90,9 @@ PROFILES: dict[str, Profile] = {
         "default", {"sheep": 4, "female": 4, "male": 4, "tiny": 2}, 20.0, (4.0, 6.0)
     ),
     "small": Profile("small", {"sheep": 2, "female": 2, "male": 2, "tiny": 2}, 8.0, (2.0, 3.0)),
-    # studies/default.toml: four short recordings per body, so that ten seeds of five
-    # optimizers with about 50 full evaluations each fit in `make reproduce` on two cores
-    "study": Profile("study", {"sheep": 4, "female": 4, "male": 4, "tiny": 2}, 8.0, (0.6, 1.0)),
+    # studies/default.toml: three short recordings per body, so that ten seeds of five
+    # optimizers with about 30 full evaluations each fit in `make reproduce` on two cores
+    "study": Profile("study", {"sheep": 3, "female": 3, "male": 3, "tiny": 2}, 6.0, (0.6, 1.0)),
 }
 
 # The tiny body is always tiny: two short recordings whatever the profile.
