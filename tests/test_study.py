@@ -78,3 +78,24 @@ def test_a_broken_study_file_is_named_in_the_error(tmp_path):
         load_study(bad)
     with pytest.raises(StudyError, match="missing.toml: no such study file"):
         load_study(tmp_path / "missing.toml")
+
+
+def test_bonebench_run_on_a_missing_study_says_so_and_exits_2(tmp_path, capsys):
+    from bonebench.cli import main
+
+    assert main(["run", str(tmp_path / "nope.toml"), "--quiet"]) == 2
+    assert "nope.toml: no such study file" in capsys.readouterr().err
+
+
+def test_bonebench_analyze_on_an_empty_folder_says_so_and_exits_2(tmp_path, capsys):
+    from bonebench.cli import main
+
+    assert main(["analyze", str(tmp_path), "--quiet"]) == 2
+    assert "no runs with a trace" in capsys.readouterr().err
+
+
+def test_the_optimizer_overhead_benchmark_reports_ask_and_tell_times():
+    from optimizers.bench import run_benchmark
+
+    out = run_benchmark(names=["random"], repeats=2)
+    assert out["random"]["median_ask_s"] >= 0 and out["random"]["first_200_s"] > 0
