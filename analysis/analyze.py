@@ -18,7 +18,7 @@ from analysis.curves import Curve
 from analysis.runs import Run, incumbent_changes, load_runs
 from analysis.validate import Validator, reference_configs
 
-__all__ = ["Findings", "analyze", "collect", "curves_of"]
+__all__ = ["Findings", "analyze", "collect", "curves_of", "redo"]
 
 SECONDS_PER_FRAME = 200.0 / 6000.0  # paper: 150 to 250 s per recording of ~6,000 frames
 
@@ -112,6 +112,15 @@ def best_run(rs: RunSet, validator: Validator, optimizer: str | None = None):
     return run, config, loss
 
 
+def _findings(root, sets, validator) -> Findings:
+    curves = {n: curves_of(s, validator) for n, s in sets.items()}
+    ref_losses = {
+        n: {label: validator.loss(s.spec, c) for label, c in s.references.items()}
+        for n, s in sets.items()
+    }
+    return Findings(Path(root), sets, curves, ref_losses)
+
+
 def _main_sets(sets):
     """Sets of Fig. 2 and Table I: the Eq. 4 sets without a start frame."""
     return {n: s for n, s in sets.items() if s.spec.objective == "eq4" and not s.spec.start_frame}
@@ -127,12 +136,7 @@ def analyze(root: str | Path, out: str | Path | None = None, workers: int | None
     out = Path(out) if out is not None else root / "report"
     out.mkdir(parents=True, exist_ok=True)
     sets, validator = collect(root, workers=workers, progress=progress)
-    curves = {n: curves_of(s, validator) for n, s in sets.items()}
-    ref_losses = {
-        n: {label: validator.loss(s.spec, c) for label, c in s.references.items()}
-        for n, s in sets.items()
-    }
-    findings = Findings(root, sets, curves, ref_losses)
+    findings = _findings(root, sets, validator)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # NaN quantiles early in the budget
         figures.fig2(findings, out, _main_sets(sets))
@@ -144,3 +148,31 @@ def analyze(root: str | Path, out: str | Path | None = None, workers: int | None
     findings.tracked_for_validation = validator.tracked
     write_report(findings, out)
     return findings
+
+
+FIGURES = ("fig2", "table1", "table2", "fig3", "fig4", "pictures")
+
+
+def redo(root: str | Path, which: str, out: str | Path | None = None, progress: bool = False):
+    """One figure or table of the report, from a results folder:
+    ``redo("results/default", "fig3", out="my_plots")``; returns the files written."""
+    from analysis import figures
+
+    if which not in FIGURES:
+        raise ValueError(f"unknown figure {which!r}; known: {', '.join(FIGURES)}")
+    root = Path(root)
+    out = Path(out) if out is not None else root / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    sets, validator = collect(root, progress=progress)
+    f = _findings(root, sets, validator)
+    fn = getattr(figures, which)
+    main = _main_sets(sets)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if which in ("fig2", "table1"):
+            fn(f, out, main)
+        elif which in ("fig3", "pictures"):
+            fn(f, out, validator, main)
+        else:
+            fn(f, out, validator)
+    return [p for k, paths in f.files.items() if k.startswith(which) for p in paths]

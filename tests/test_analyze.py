@@ -83,3 +83,13 @@ def test_a_second_analysis_tracks_nothing(findings, study_root):
     assert [c.final for c in again["tiny"]["smac"]] == [
         c.final for c in findings.curves["tiny"]["smac"]
     ]
+
+
+def test_one_figure_can_be_redone_from_the_results_folder(findings, study_root, tmp_path):
+    from analysis.analyze import redo
+
+    paths = redo(study_root, "fig3", out=tmp_path)
+    assert sorted(p.name for p in paths) == ["fig3_tiny.pdf", "fig3_tiny.png"]
+    assert all(p.stat().st_size > 0 for p in paths)
+    with pytest.raises(ValueError, match="unknown figure 'fig9'"):
+        redo(study_root, "fig9")
