@@ -202,6 +202,10 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        print(f"bonebench {args.command}: interrupted; what was recorded is kept, and the same "
+              "command again resumes", file=sys.stderr)  # fmt: skip
+        return 130
     except BonebenchError as exc:
         print(f"bonebench {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -34,6 +34,17 @@ CHILD_ENV = {
     "NUMBA_NUM_THREADS": "1",
 }
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
+_CHILDREN: set[subprocess.Popen] = set()  # runs executing in this process's pool
+_LOCK = threading.Lock()
+
+
+def _stop_children() -> None:
+    """Interrupted (Ctrl-C): stop the running runs; their traces hold every complete line
+    and the next ``bonebench run`` resumes them."""
+    with _LOCK:
+        for proc in _CHILDREN:
+            if proc.poll() is None:
+                proc.terminate()
 
 
 @dataclass
@@ -64,10 +75,17 @@ def run_in_child(root: str, spec_dict: dict) -> dict:
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(PROJECT_ROOT), env.get("PYTHONPATH")]))
     before = _read_result(folder)
     with open(folder / "log.txt", "ab") as log:
-        proc = subprocess.run(
+        proc = subprocess.Popen(
             [sys.executable, "-m", "runner.execute", str(root), json.dumps(spec_dict)],
             stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(PROJECT_ROOT),
         )  # fmt: skip
+        with _LOCK:
+            _CHILDREN.add(proc)
+        try:
+            proc.wait()
+        finally:
+            with _LOCK:
+                _CHILDREN.discard(proc)
     result = _read_result(folder)
     if result is None or result == before and proc.returncode != 0:
         why = (f"killed by signal {-proc.returncode}" if proc.returncode < 0
@@ -241,10 +259,16 @@ def _dispatch(todo, root, scheduler, workers):
         return
     if scheduler is None:
         n = workers or os.cpu_count() or 1
-        with ThreadPoolExecutor(max_workers=n) as pool:
+        pool = ThreadPoolExecutor(max_workers=n)
+        try:
             futures = {pool.submit(run_in_child, str(root), s.as_dict()): s for s in todo}
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()
+        except BaseException:  # Ctrl-C, or the caller stopped early: start nothing more
+            pool.shutdown(wait=False, cancel_futures=True)
+            _stop_children()
+            raise
+        pool.shutdown()
         return
     from dask.distributed import Client
     from dask.distributed import as_completed as dask_completed

@@ -176,3 +176,33 @@ def test_the_skeleton_benchmark_runs_through_the_runner(tmp_path):
     assert [r["cost"] for r in trace] == [629.0] * 3  # both tiny recordings, every trial
     assert set(trace[0]["components"]) == {"fhat", "cy", "uo", "cov"}
     assert set(trace[0]["info"]["instances"]) == {"tiny_00", "tiny_01"}
+
+
+def test_ctrl_c_stops_the_study_and_the_same_command_resumes_it(tmp_path):
+    study_file = tmp_path / "s.toml"
+    study_file.write_text(
+        'name = "s"\nmaster_seed = 7\nseeds = 2\nbudget = 24\n'
+        'optimizers = ["skopt-gp"]\n[[sets]]\nbenchmark = "branin"\n'
+    )
+    cmd = [sys.executable, "-m", "bonebench.cli", "run", str(study_file), "--results",
+           str(tmp_path / "r"), "--quiet", "--workers", "2"]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
+    proc = subprocess.Popen(cmd, env=env, cwd=PROJECT_ROOT, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    trace = tmp_path / "r" / "branin" / "skopt-gp" / "0" / "trace.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not trace.exists() or trace.read_bytes().count(b"\n") < 8):
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and b"interrupted" in err
+    kept = trace.read_bytes().count(b"\n")
+    assert 8 <= kept < 24
+    again = subprocess.run(cmd, env=env, cwd=PROJECT_ROOT, capture_output=True, timeout=300)
+    assert again.returncode == 0
+    result = json.loads((trace.parent / "result.json").read_text())
+    assert result["status"] == "finished" and result["replayed"] >= kept - 1
+    whole = tmp_path / "whole"
+    study = _study(["skopt-gp"], budget=24, seeds=2, name="s")
+    run_study(study, whole, progress=False)
+    assert _traces(tmp_path / "r", study) == _traces(whole, study)
