@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from bonebench.errors import BonebenchError
 
@@ -50,6 +51,9 @@ def _track(args) -> int:
     from tracker.template import load_template
     from tracker.track import track
 
+    for out in args.out or []:  # before tracking: a wrong name fails at once
+        if Path(out).suffix.lower() not in (".c3d", ".bvh"):
+            raise ValueError(f"{out}: --out writes .c3d (labeled markers) or .bvh (motion)")
     rec = read_recording(args.recording)
     template = load_template(args.template)
     if args.ground_truth:
@@ -71,6 +75,17 @@ def _track(args) -> int:
         from tracker.track import save_result
 
         summary["saved"] = str(save_result(result, args.save, summary))
+    for out in args.out or []:
+        from tracker.export import write_bvh, write_labeled_c3d
+
+        suffix = Path(out).suffix.lower()
+        if suffix == ".c3d":
+            summary.setdefault("written", []).append(
+                str(write_labeled_c3d(rec, result, skeleton, out)))  # fmt: skip
+        elif suffix == ".bvh":
+            summary.setdefault("written", []).append(
+                str(write_bvh(result, skeleton, out, rec.rate)))  # fmt: skip
+
     _print(summary, args.json)
     return 0
 
@@ -173,6 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--objective", choices=["eq4", "eq3"], default="eq4")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--save", default=None, help="write the result (.npz)")
+    p.add_argument("--out", action="append", default=None,
+                   help="labeled.c3d (markers, joints) or motion.bvh; repeatable")  # fmt: skip
     p.set_defaults(func=_track)
 
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
