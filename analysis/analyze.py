@@ -99,15 +99,16 @@ def curves_of(rs: RunSet, validator: Validator) -> dict[str, list[Curve]]:
 def best_run(rs: RunSet, validator: Validator, optimizer: str | None = None):
     """(run, final incumbent, validated loss) of the set's best finished run; SMAC's when
     ``optimizer="smac"`` and it ran (the paper uses SMAC's skeleton from Table II on)."""
-    candidates = [r for r in rs.runs if r.status == "finished" and incumbent_changes(r.records)]
-    if optimizer is not None and any(r.spec.optimizer == optimizer for r in candidates):
-        candidates = [r for r in candidates if r.spec.optimizer == optimizer]
+    candidates = []  # (run, final incumbent)
+    for r in rs.runs:
+        changes = incumbent_changes(r.records) if r.status == "finished" else []
+        if changes:
+            candidates.append((r, changes[-1][1]))
+    if optimizer is not None and any(r.spec.optimizer == optimizer for r, _ in candidates):
+        candidates = [(r, c) for r, c in candidates if r.spec.optimizer == optimizer]
     if not candidates:
         return None
-    scored = []
-    for r in candidates:
-        config = incumbent_changes(r.records)[-1][1]
-        scored.append((validator.loss(r.spec, config), r.spec.seed_index, r, config))
+    scored = [(validator.loss(r.spec, c), r.spec.seed_index, r, c) for r, c in candidates]
     loss, _, run, config = min(scored, key=lambda t: (t[0], t[1]))
     return run, config, loss
 

@@ -154,22 +154,21 @@ def reference_configs(spec: RunSpec, root: str | Path) -> dict[str, dict]:
         out["manual guess"] = tpl.parameter_dict(manual)
     out = {k: {n: float(v) for n, v in c.items()} for k, c in out.items()}
     if spec.start_frame:
-        space = bench.configuration_space()
-        hp = space["start_frame"]
+        hp = bench.configuration_space()["start_frame"]
         for c in out.values():
             c["start_frame"] = int(hp.default_value)
         if "ground truth" in out:
             out["ground truth from the first frame"] = {**out["ground truth"],
                                                         "start_frame": int(hp.lower)}  # fmt: skip
-    space = bench.configuration_space()
-    return {k: c for k, c in out.items() if _inside(space, c)}
+    return {k: c for k, c in out.items() if _inside(bench, c)}
 
 
-def _inside(space, config) -> bool:
+def _inside(bench, config) -> bool:
+    """Whether ``config`` lies in the benchmark's box (a truth outside it is not scored)."""
+    from benchmarks.base import ConfigurationError
+
     try:
-        from ConfigSpace import Configuration
-
-        Configuration(space, values=config)
-    except Exception:
+        bench.check_configuration(config)
+    except ConfigurationError:
         return False
     return True

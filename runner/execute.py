@@ -89,18 +89,29 @@ def _components(info: dict) -> dict:
     return {k[5:]: sum(p[k] for p in per) / len(per) for k in keys}
 
 
+def run_conflict(folder: Path, spec: RunSpec) -> str | None:
+    """Why ``folder`` cannot hold ``spec`` (its ``run.json`` is of other settings, or
+    unreadable), or None if it can (no run there yet, or the same run)."""
+    try:
+        old = RunSpec.from_dict(json.loads((folder / "run.json").read_text())["spec"])
+    except FileNotFoundError:
+        return None
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        return f"{folder}/run.json is unreadable ({exc}); move the folder away"
+    differ = old.same_run(spec)
+    if differ:
+        return (f"{folder}: holds a run with other settings ({', '.join(differ)}); give the "
+                "study another name or move that folder away")  # fmt: skip
+    return None
+
+
 def _check_run_json(folder: Path, spec: RunSpec, bench) -> None:
-    path = folder / "run.json"
-    if path.exists():
-        old = RunSpec.from_dict(json.loads(path.read_text())["spec"])
-        differ = old.same_run(spec)
-        if differ:
-            raise StudyError(
-                f"{folder}: holds a run with other settings ({', '.join(differ)}); give the "
-                "study another name or move that folder away"
-            )
+    conflict = run_conflict(folder, spec)
+    if conflict:
+        raise StudyError(conflict)
+    if (folder / "run.json").exists():
         return
-    _write_json(path, {
+    _write_json(folder / "run.json", {
         "format": 1, "spec": spec.as_dict(), "benchmark": bench.meta,
         "environment": environment(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     })  # fmt: skip

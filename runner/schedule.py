@@ -20,7 +20,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.execute import make_benchmark, recordings_folder
+from runner.execute import make_benchmark, recordings_folder, run_conflict
 from runner.study import RunSpec, Study
 
 __all__ = ["StudySummary", "run_study", "run_in_child"]
@@ -105,21 +105,6 @@ def _read_result(folder: Path) -> dict | None:
 def _is_done(root: Path, spec: RunSpec) -> bool:
     r = _read_result(root / spec.path)
     return bool(r and r.get("status") == "finished" and r.get("spent", 0) >= spec.budget)
-
-
-def _conflict(root: Path, spec: RunSpec) -> str | None:
-    """Why the run folder cannot hold ``spec`` (it holds a run of other settings), if so."""
-    try:
-        old = RunSpec.from_dict(json.loads((root / spec.path / "run.json").read_text())["spec"])
-    except FileNotFoundError:
-        return None
-    except (json.JSONDecodeError, KeyError, TypeError) as exc:
-        return f"{root / spec.path}/run.json is unreadable ({exc}); move the folder away"
-    differ = old.same_run(spec)
-    if differ:
-        return (f"{root / spec.path}: holds a run with other settings ({', '.join(differ)}); "
-                "give the study another name or move that folder away")  # fmt: skip
-    return None
 
 
 class _Progress:
@@ -223,7 +208,7 @@ def run_study(
     summary = StudySummary()
     todo = []
     for spec in study.runs:
-        conflict = _conflict(root, spec)
+        conflict = run_conflict(root / spec.path, spec)
         if conflict:
             summary.failed[str(spec.path)] = conflict
         elif _is_done(root, spec):
