@@ -56,7 +56,7 @@ LOSS_MEASURED = {
     "01_01": (0.873, 8),
     "85_02": (0.731, 5),
     "85_12": (0.428, 39),
-    HDM: (0.997, 4),
+    HDM: (0.961, 6),
     "cmu_02_05": (1.0, 0),
     SMALL: (1.0, 0),
 }
@@ -161,16 +161,17 @@ def test_bar_no_lost_track(rows, stem):
 
 
 @pytest.mark.xfail(
-    strict=True, reason="measured *0 52.0%, *1 17.5%, *2 24.6% with the fitted template, seed 0"
+    strict=True,
+    reason="measured *0 53.1%, *1 52.7%, *2 55.8% with the fitted template, seed 0: a copy "
+    "and its marker are identical rows, so which one keeps the label is a coin toss",
 )
 def test_bar_hdm_ghosts_unlabeled_literally(rows):
     shares = _row(rows, HDM)["file_ghost_unlabeled_by_label"]
     assert min(shares.values()) >= BAR, shares
 
 
-@pytest.mark.xfail(strict=True, reason="measured 61.2% of frames with the fitted template, seed 0")
 def test_bar_hdm_copies_do_not_become_second_markers(rows):
-    assert _row(rows, HDM)["copy_unlabeled"] >= BAR
+    assert _row(rows, HDM)["copy_unlabeled"] == 1.0
 
 
 def test_cli_validates_each_file_with_the_fit_that_covers_it(tmp_path, capsys):

@@ -96,11 +96,26 @@ def _add_points(rec, make):
     )  # fmt: skip
 
 
-def test_duplicated_points_are_tracked_through_and_raise_uo(tiny):
-    def copies(p, lab):  # exact copies of three markers, as HDM05's *0, *1, *2
-        return p[np.flatnonzero(lab >= 0)[:3]]
+def _copies(p, lab):
+    """Exact copies of three markers, as HDM05's *0, *1, *2."""
+    return p[np.flatnonzero(lab >= 0)[:3]]
 
-    dup = _add_points(tiny, copies)
+
+def test_repeated_points_marks_the_second_of_two_identical_rows_of_a_frame():
+    a, b = [0.1, 0.2, 0.3], [0.5, 0.5, 0.5]
+    rec = Recording.from_frames([[a, b, a], [b, a]], 100.0)
+    assert rec.repeated_points().tolist() == [False, False, True, False, False]
+
+
+def test_an_exact_copy_of_a_marker_never_becomes_a_second_marker(tiny):
+    dup = _add_points(tiny, _copies)
+    res = track(dup, dup.truth.skeleton())
+    assert np.all(res.identities[dup.repeated_points()] == -1)
+    assert dup.repeated_points().sum() == 3 * dup.n_frames
+
+
+def test_duplicated_points_are_tracked_through_and_raise_uo(tiny):
+    dup = _add_points(tiny, _copies)
     res = track(dup, dup.truth.skeleton())
     clean = track(tiny, tiny.truth.skeleton())
     assert res.truth["root_within_5cm"] > 0.95

@@ -126,6 +126,20 @@ class Recording:
         """Number of observations in each frame."""
         return np.diff(self.offsets)
 
+    def repeated_points(self) -> np.ndarray:
+        """(N,) bool: True for a row that repeats an earlier row of its frame exactly.
+
+        Some systems write one marker twice (HDM05's ``*0``-``*2`` are copies of real
+        markers); one physical point must not become two markers.
+        """
+        frame = np.repeat(np.arange(self.n_frames), self.counts())
+        order = np.lexsort((self.points[:, 2], self.points[:, 1], self.points[:, 0], frame))
+        same = np.all(self.points[order[1:]] == self.points[order[:-1]], axis=1)
+        same &= frame[order[1:]] == frame[order[:-1]]
+        out = np.zeros(self.n_points, dtype=bool)
+        out[order[1:][same]] = True
+        return out
+
     @classmethod
     def from_frames(cls, frames, rate: float, **kwargs) -> Recording:
         """Build from a list of (n_t, 3) arrays."""

@@ -269,8 +269,19 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     # twice as long after each such restart until the tracker holds the body for a while.
     soft = max(1, int(round(cfg.soft_lost_time * rec.rate)))
     bad_for, good_for, wait = 0, 0, soft
+    # a point written twice in a frame is one observation: the tracker sees it once, and
+    # the repeat stays unlabeled (it must not become a second marker)
+    repeated = rec.repeated_points()
+    has_repeat = np.zeros(n_t, dtype=bool)
+    has_repeat[np.searchsorted(offsets, np.flatnonzero(repeated), side="right") - 1] = True
     for t in range(t0, n_t):
-        obs = points[offsets[t] : offsets[t + 1]]
+        base = offsets[t]
+        obs = points[base : offsets[t + 1]]
+        out_ids, rows = identities, None
+        if has_repeat[t]:
+            rows = base + np.flatnonzero(~repeated[base : offsets[t + 1]])
+            obs, base = points[rows], 0
+            out_ids = np.full(len(rows), -1, dtype=np.int64)
         if good_for >= soft:
             wait = soft
         if (lost_for >= LOST_FRAMES or bad_for >= wait) and len(obs) >= enough:  # start again
@@ -293,8 +304,12 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         pair_obs, pair_mk = _associate(d2, in_use, mk, t, cfg)
         n_pairs = kernels.finish_frame(
             t, obs, pair_obs, pair_mk, root, quats, prev_root, prev_quats, moving, sk, mk,
-            kcfg, rot, start, end, pred, offsets[t], identities, terms, state,
+            kcfg, rot, start, end, pred, base, out_ids, terms, state,
         )  # fmt: skip
+        if rows is not None:  # the repeats are observations left unlabeled (UO)
+            identities[rows] = out_ids
+            n_all = offsets[t + 1] - offsets[t]
+            terms[t, 2] = 1.0 - (1.0 - terms[t, 2]) * len(rows) / n_all
         lost_for = lost_for + 1 if n_pairs < MIN_PAIRS else 0
         if n_pairs < cfg.soft_lost_share * min(len(obs), n_template):  # ghosts aside
             bad_for, good_for = bad_for + 1, 0
