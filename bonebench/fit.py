@@ -151,6 +151,7 @@ def fit(
         study="fit", set_name=SET_NAME, optimizer=optimizer, seed_index=0, seed=int(seed),
         budget=float(budget_frames), benchmark="skeleton", dataset=None, objective=objective,
         start_frame=auto, benchmark_options=options,
+        optimizer_options={"include_default": True} if optimizer.startswith("smac") else {},
     )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     summary = run_study(Study("fit", None, int(seed), (spec,)), root=out / "runs",

@@ -36,7 +36,11 @@ class SMAC(Optimizer):
     chooses_instances = True
 
     def __init__(self, space, instances=("default",), seed=0, output_directory=None,
-                 crash_cost=1.0, n_initial=10, **options):  # fmt: skip
+                 crash_cost=1.0, n_initial=10, include_default=False, **options):  # fmt: skip
+        """``include_default``: the space's default configuration (for a skeleton, the
+        start template) joins the initial design (SMAC evaluates it after the ``n_initial``
+        Sobol points), so the racing measures challengers against it; ``bonebench fit``
+        sets it."""
         super().__init__(space, instances, seed, **options)
         if output_directory is None:  # removed with the optimizer (SMAC's files are scratch)
             self._scratch = tempfile.TemporaryDirectory(prefix="bonebench-smac-")
@@ -55,9 +59,12 @@ class SMAC(Optimizer):
         intensifier = HPO.get_intensifier(scenario, max_config_calls=len(self.instances))
         # the facade's default initial design is 10 points per dimension, capped by n_trials;
         # with a frame budget instead of n_trials that would be 240 random skeletons
+        start = [space.get_default_configuration()] if include_default else None
         extra = {
             "acquisition_function": self._acquisition(scenario),
-            "initial_design": HPO.get_initial_design(scenario, n_configs=n_initial),
+            "initial_design": HPO.get_initial_design(
+                scenario, n_configs=n_initial, additional_configs=start
+            ),
             "model": self._model(scenario),
         }
         extra = {k: v for k, v in extra.items() if v is not None}

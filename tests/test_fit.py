@@ -203,3 +203,14 @@ def test_an_animal_template_on_a_human_reports_its_own_poor_fit(tmp_path):
     assert "poor fit" in o.files["report"].read_text()
     human = track(rec, load_template("human_male").skeleton()).loss
     assert o.fitted_loss > 3 * human
+
+
+def test_a_smac_fit_tracks_the_start_template_in_its_initial_design(files, tmp_path):
+    from benchmarks import SkeletonBenchmark
+    from runner.trace import read_trace
+
+    fit("tiny", files, tmp_path, optimizer="smac", budget_frames=14 * 320, progress=False)
+    bench = SkeletonBenchmark("own", recordings=[str(f) for f in files], template="tiny")
+    start = dict(bench.configuration_space().get_default_configuration())
+    configs = [r["config"] for r in read_trace(tmp_path / "runs/fit/smac/0/trace.jsonl")]
+    assert start in configs

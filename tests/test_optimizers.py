@@ -168,3 +168,16 @@ def test_smac_races_poor_configurations_on_fewer_instances_than_good_ones():
     assert raced_out and kept
     assert len(raced_out) > len(kept)  # most challengers are dropped after one recording
     assert np.mean(kept) < np.mean(raced_out)
+
+
+def test_smac_with_include_default_evaluates_the_default_in_its_initial_design():
+    bench = Branin()
+    space = bench.configuration_space()
+    default = dict(space.get_default_configuration())
+
+    def first_configs(**options):
+        opt = get_optimizer("smac")(space, bench.instances, seed=0, n_initial=5, **options)
+        return [s.config for s in optimize(bench, opt, 6)]
+
+    assert default in first_configs(include_default=True)
+    assert default not in first_configs()
