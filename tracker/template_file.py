@@ -209,6 +209,16 @@ def write_toml(data: dict, header: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
+def _source_name(source: str) -> str:
+    """A built-in template by its place in the package, not by this machine's path."""
+    from tracker.template import TEMPLATE_DIR
+
+    path = Path(source)
+    if path.parent.resolve() == TEMPLATE_DIR.resolve():
+        return f"built in, tracker/templates/{path.name}"
+    return source
+
+
 def write_template(
     template: Template,
     path: str | Path,
@@ -231,7 +241,7 @@ def write_template(
     what = "the bone lengths and widths of a given skeleton of " if skeleton is not None else ""
     header = (
         "Skeleton template written by bonebench (tracker.template_file.write_template)\n"
-        f"from {what}template {template.name!r} ({template.source}).\n"
+        f"from {what}template {template.name!r} ({_source_name(template.source)}).\n"
         "Format: see tracker/template.py; limits in degrees."
     )
     path.parent.mkdir(parents=True, exist_ok=True)
