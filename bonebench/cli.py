@@ -177,7 +177,13 @@ def _fit(args) -> int:
 
 
 def _validate_real(args) -> int:
-    from tracker.real_validation import REAL_DIR, format_table, validate_real
+    from tracker.real_validation import (
+        REAL_DIR,
+        format_spread,
+        format_table,
+        seed_spread,
+        validate_real,
+    )
     from tracker.template import load_template
 
     folder = Path(args.folder) if args.folder else REAL_DIR
@@ -195,6 +201,9 @@ def _validate_real(args) -> int:
             print(json.dumps(row, default=float))
     else:
         print(format_table(rows))
+        if len(args.seed) > 1:
+            print()
+            print(format_spread(seed_spread(rows)))
     return 0
 
 
@@ -298,8 +307,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fits", default=None,
                    help="folder of bonebench fit outputs: each file is tracked with the fitted "
                    "template of the fit that includes it")  # fmt: skip
-    p.add_argument("--seed", type=int, default=0, help="shuffle and degradation seed")
-    p.add_argument("--json", action="store_true", help="one JSON object per file")
+    p.add_argument("--seed", type=int, nargs="+", default=[0],
+                   help="shuffle and degradation seeds; with several, a table of each "
+                   "score's mean and range follows (default 0)")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="one JSON object per file and seed")
     p.set_defaults(func=_validate_real)
 
     p = sub.add_parser("analyze", help="figures, tables and the report of a study's results")

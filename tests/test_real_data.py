@@ -22,6 +22,7 @@ from tracker.real_validation import (  # noqa: E402
     bars,
     format_table,
     ghost_sources,
+    seed_spread,
     validate_file,
     validate_real,
 )
@@ -113,8 +114,21 @@ def test_scores_are_computed_and_sane(rows, stem):
 def test_table_has_a_row_per_file(rows):
     table = format_table(list(rows.values())).splitlines()
     assert len(table) == 2 + len(rows)
-    assert table[0].startswith("| file | template | frames | purity |")
+    assert table[0].startswith("| file | seed | template | frames | purity |")
     assert all(line.count("|") == table[0].count("|") for line in table)
+
+
+def test_seed_spread_gives_mean_min_and_max_per_file():
+    rows = [
+        {"file": "a", "seed": s, "purity": p, "labeled_share": 0.5, "frames_without_loss": f,
+         "reinitializations": n, "no_lost_track": f == 1.0}
+        for s, p, f, n in [(0, 0.9, 1.0, 0), (1, 1.0, 0.8, 4)]
+    ]  # fmt: skip
+    (item,) = seed_spread(rows)
+    assert item["seeds"] == [0, 1]
+    assert item["purity"] == pytest.approx((0.95, 0.9, 1.0))
+    assert item["frames_without_loss"] == pytest.approx((0.9, 0.8, 1.0))
+    assert item["reinitializations"] == (2.0, 0.0, 4.0) and item["no_lost_track"] == 1
 
 
 def test_hdm_ghosts_are_exact_copies():
@@ -190,4 +204,19 @@ def test_cli_validates_each_file_with_the_fit_that_covers_it(tmp_path, capsys):
                  "--fits", str(tmp_path / "fits")])  # fmt: skip
     lines = capsys.readouterr().out.splitlines()
     assert code == 0 and len(lines) == 3
-    assert lines[2].startswith(f"| {SMALL} | human_male_fitted | {FRAMES[SMALL]} |")
+    assert lines[2].startswith(f"| {SMALL} | 0 | human_male_fitted | {FRAMES[SMALL]} |")
+
+
+def test_several_seeds_give_a_row_each_and_a_table_of_mean_and_range(tmp_path, capsys):
+    from bonebench.cli import main
+
+    src = REAL_DIR / f"{SMALL}.c3d"
+    if not src.is_file():
+        pytest.skip(f"{src} is absent")
+    (tmp_path / src.name).symlink_to(src)
+    assert main(["validate-real", "--folder", str(tmp_path), "--seed", "0", "1"]) == 0
+    out = capsys.readouterr().out.split("\n\n")
+    rows, spread = out[0].splitlines()[2:], out[1].splitlines()
+    assert [r.split(" | ")[1] for r in rows] == ["0", "1"]
+    assert spread[0].startswith("| file | seeds | purity, mean (min-max) |")
+    assert spread[2].startswith(f"| {SMALL} | 0,1 | ")

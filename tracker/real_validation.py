@@ -10,7 +10,7 @@ in >= 95% of frames) are checked by :func:`bars`.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +21,16 @@ from tracker.degrade import ADDED_GHOST, degrade
 from tracker.template import Skeleton
 from tracker.track import track
 
-__all__ = ["REAL_DIR", "bars", "format_table", "ghost_sources", "validate_file", "validate_real"]
+__all__ = [
+    "REAL_DIR",
+    "bars",
+    "format_spread",
+    "format_table",
+    "ghost_sources",
+    "seed_spread",
+    "validate_file",
+    "validate_real",
+]
 
 REAL_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 BAR = 0.95
@@ -66,11 +75,12 @@ def validate_file(
 def validate_real(
     folder: str | Path = REAL_DIR,
     skeleton_for: Skeleton | Mapping[str, Skeleton] | Callable[[str], Skeleton] | None = None,
-    seed: int = 0,
+    seed: int | Sequence[int] = 0,
     occlusion_share: float = 0.10,
     ghosts_per_frame: int = 2,
 ) -> list[dict]:
-    """:func:`validate_file` for every ``*.c3d`` in ``folder`` (sorted by name).
+    """:func:`validate_file` for every ``*.c3d`` in ``folder`` (sorted by name) and every
+    seed (one or several; rows by file, then seed).
 
     ``skeleton_for``: one skeleton for all files, or a mapping / function from file stem
     to skeleton; by default the built-in ``human_male`` template."""
@@ -86,7 +96,8 @@ def validate_real(
             sk = skeleton_for[path.stem]
         else:
             sk = skeleton_for(path.stem)
-        rows.append(validate_file(path, sk, seed, occlusion_share, ghosts_per_frame))
+        for one in [seed] if isinstance(seed, int) else seed:
+            rows.append(validate_file(path, sk, one, occlusion_share, ghosts_per_frame))
     return rows
 
 
@@ -104,6 +115,7 @@ def bars(row: dict) -> dict[str, bool]:
 
 _COLUMNS = (  # key, header, format
     ("file", "file", "{}"),
+    ("seed", "seed", "{}"),
     ("template", "template", "{}"),
     ("n_frames", "frames", "{}"),
     ("purity", "purity", "{:.1%}"),
@@ -134,6 +146,49 @@ def format_table(rows: list[dict]) -> str:
                 cells.append("-")
             else:
                 cells.append(fmt.format(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+SPREAD = (  # key, header, format of mean, min and max
+    ("purity", "purity", "{:.1%}"),
+    ("labeled_share", "markers labeled", "{:.1%}"),
+    ("frames_without_loss", "frames not lost", "{:.1%}"),
+    ("reinitializations", "re-inits", "{:.0f}"),
+)
+
+
+def seed_spread(rows: list[dict]) -> list[dict]:
+    """Per file, over the seeds among ``rows``: (mean, min, max) of the main scores, and how
+    many seeds tracked without loss. One seed's figures are one draw: the shuffle and the
+    degradation move single files by tens of points."""
+    by_file: dict[str, list[dict]] = {}
+    for row in rows:
+        by_file.setdefault(row["file"], []).append(row)
+    out = []
+    for name, rs in by_file.items():
+        item = {"file": name, "seeds": [r["seed"] for r in rs]}
+        for key, _, _ in SPREAD:
+            v = np.array([r[key] for r in rs], dtype=float)
+            item[key] = (float(v.mean()), float(v.min()), float(v.max()))
+        item["no_lost_track"] = sum(bool(r["no_lost_track"]) for r in rs)
+        out.append(item)
+    return out
+
+
+def format_spread(spread: list[dict]) -> str:
+    """A markdown table of :func:`seed_spread`: mean (min to max) per score."""
+    heads = ["file", "seeds"] + [f"{h}, mean (min-max)" for _, h, _ in SPREAD]
+    lines = [
+        "| " + " | ".join(heads + ["seeds without loss"]) + " |",
+        "|" + "---|" * (len(heads) + 1),
+    ]
+    for item in spread:
+        cells = [item["file"], ",".join(str(s) for s in item["seeds"])]
+        for key, _, fmt in SPREAD:
+            mean, lo, hi = item[key]
+            cells.append(f"{fmt.format(mean)} ({fmt.format(lo)}-{fmt.format(hi)})")
+        cells.append(f"{item['no_lost_track']}/{len(item['seeds'])}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
