@@ -53,7 +53,7 @@ fit-real: $(STAMP)
 	$(FIT) --recordings $(REAL)/cmu_02_05.c3d --budget-frames 300000 --out results/fit-real/02
 	$(FIT) --recordings $(REAL)/HDM_mm_01-02_03_120.c3d --budget-frames 300000 --out results/fit-real/hdm05-mm
 	$(FIT) --recordings $(REAL)/cmu_dribble_shoot_basketball.c3d --budget-frames 300000 --out results/fit-real/dribble
-	$(BIN)/bonebench validate-real --fits results/fit-real
+	$(BIN)/bonebench validate-real --fits results/fit-real --seed 0 1 2
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -151,7 +151,7 @@ def fit(
         study="fit", set_name=SET_NAME, optimizer=optimizer, seed_index=0, seed=int(seed),
         budget=float(budget_frames), benchmark="skeleton", dataset=None, objective=objective,
         start_frame=auto, benchmark_options=options,
-        optimizer_options={"include_default": True} if optimizer.startswith("smac") else {},
+        optimizer_options=_optimizer_options(optimizer, len(paths)),
     )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     summary = run_study(Study("fit", None, int(seed), (spec,)), root=out / "runs",
@@ -164,6 +164,15 @@ def fit(
     result["optimizer"] = optimizer
     config, validated = _best_incumbent(bench, spec, out / "runs", folder, progress)
     return _finish(bench, result, config, validated, out, folder)
+
+
+def _optimizer_options(optimizer: str, n_recordings: int) -> dict:
+    """SMAC starts from the template when it races over several recordings: without it,
+    the incumbent that challengers race against may fit one take and fail the other. On
+    one recording the template's basin holds the search instead (measured, README)."""
+    if optimizer.startswith("smac") and n_recordings > 1:
+        return {"include_default": True}
+    return {}
 
 
 def _best_incumbent(bench, spec, root: Path, folder: Path, progress: bool):

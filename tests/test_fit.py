@@ -205,12 +205,22 @@ def test_an_animal_template_on_a_human_reports_its_own_poor_fit(tmp_path):
     assert o.fitted_loss > 3 * human
 
 
-def test_a_smac_fit_tracks_the_start_template_in_its_initial_design(files, tmp_path):
+def _smac_fit_configs(files, out) -> tuple[dict, list[dict]]:
+    """The start template's configuration, and every configuration a short SMAC fit tried."""
     from benchmarks import SkeletonBenchmark
     from runner.trace import read_trace
 
-    fit("tiny", files, tmp_path, optimizer="smac", budget_frames=14 * 320, progress=False)
+    fit("tiny", files, out, optimizer="smac", budget_frames=14 * 320, progress=False)
     bench = SkeletonBenchmark("own", recordings=[str(f) for f in files], template="tiny")
     start = dict(bench.configuration_space().get_default_configuration())
-    configs = [r["config"] for r in read_trace(tmp_path / "runs/fit/smac/0/trace.jsonl")]
+    return start, [r["config"] for r in read_trace(out / "runs/fit/smac/0/trace.jsonl")]
+
+
+def test_a_smac_fit_of_several_recordings_races_against_the_start_template(files, tmp_path):
+    start, configs = _smac_fit_configs(files, tmp_path)
     assert start in configs
+
+
+def test_a_smac_fit_of_one_recording_searches_without_the_start_template(files, tmp_path):
+    start, configs = _smac_fit_configs(files[:1], tmp_path)
+    assert start not in configs

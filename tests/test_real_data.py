@@ -52,12 +52,12 @@ FITTED = {  # file -> the fit of its subject (make fit-real)
 }
 # Measured with the fitted templates, seed 0: purity where it misses the bar; frames not
 # lost and re-initializations of every file
-PURITY_MISSED = {s: f"purity {p:.1%}" for s, p in {"85_12": 0.941}.items()}
+PURITY_MISSED: dict[str, str] = {}  # every file meets the purity bar at seed 0
 LOSS_MEASURED = {
     "01_01": (0.873, 8),
-    "85_02": (0.731, 5),
-    "85_12": (0.428, 39),
-    HDM: (0.961, 6),
+    "85_02": (0.742, 7),
+    "85_12": (1.0, 0),
+    HDM: (0.957, 6),
     "cmu_02_05": (1.0, 0),
     SMALL: (1.0, 0),
 }
