@@ -104,14 +104,14 @@ def _copies(p, lab):
 def test_repeated_points_marks_the_second_of_two_identical_rows_of_a_frame():
     a, b = [0.1, 0.2, 0.3], [0.5, 0.5, 0.5]
     rec = Recording.from_frames([[a, b, a], [b, a]], 100.0)
-    assert rec.repeated_points().tolist() == [False, False, True, False, False]
+    assert rec.repeated_points.tolist() == [False, False, True, False, False]
 
 
 def test_an_exact_copy_of_a_marker_never_becomes_a_second_marker(tiny):
     dup = _add_points(tiny, _copies)
     res = track(dup, dup.truth.skeleton())
-    assert np.all(res.identities[dup.repeated_points()] == -1)
-    assert dup.repeated_points().sum() == 3 * dup.n_frames
+    assert np.all(res.identities[dup.repeated_points] == -1)
+    assert dup.repeated_points.sum() == 3 * dup.n_frames
 
 
 def test_duplicated_points_are_tracked_through_and_raise_uo(tiny):

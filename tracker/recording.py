@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import zipfile
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -126,18 +127,19 @@ class Recording:
         """Number of observations in each frame."""
         return np.diff(self.offsets)
 
+    @cached_property
     def repeated_points(self) -> np.ndarray:
-        """(N,) bool: True for a row that repeats an earlier row of its frame exactly.
-
-        Some systems write one marker twice (HDM05's ``*0``-``*2`` are copies of real
-        markers); one physical point must not become two markers.
-        """
+        """(N,) bool, read-only: True for a row that repeats an earlier row of its frame
+        exactly. Some systems write one marker twice (HDM05's ``*0``-``*2`` are copies of
+        real markers); one physical point must not become two markers. Computed once per
+        recording: the tracker asks for it on every evaluation."""
         frame = np.repeat(np.arange(self.n_frames), self.counts())
         order = np.lexsort((self.points[:, 2], self.points[:, 1], self.points[:, 0], frame))
         same = np.all(self.points[order[1:]] == self.points[order[:-1]], axis=1)
         same &= frame[order[1:]] == frame[order[:-1]]
         out = np.zeros(self.n_points, dtype=bool)
         out[order[1:][same]] = True
+        out.setflags(write=False)
         return out
 
     @classmethod

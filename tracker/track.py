@@ -271,7 +271,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     bad_for, good_for, wait = 0, 0, soft
     # a point written twice in a frame is one observation: the tracker sees it once, and
     # the repeat stays unlabeled (it must not become a second marker)
-    repeated = rec.repeated_points()
+    repeated = rec.repeated_points
     has_repeat = np.zeros(n_t, dtype=bool)
     has_repeat[np.searchsorted(offsets, np.flatnonzero(repeated), side="right") - 1] = True
     for t in range(t0, n_t):
@@ -308,8 +308,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         )  # fmt: skip
         if rows is not None:  # the repeats are observations left unlabeled (UO)
             identities[rows] = out_ids
-            n_all = offsets[t + 1] - offsets[t]
-            terms[t, 2] = 1.0 - (1.0 - terms[t, 2]) * len(rows) / n_all
+            terms[t, 2] = 1.0 - np.count_nonzero(out_ids >= 0) / (offsets[t + 1] - offsets[t])
         lost_for = lost_for + 1 if n_pairs < MIN_PAIRS else 0
         if n_pairs < cfg.soft_lost_share * min(len(obs), n_template):  # ghosts aside
             bad_for, good_for = bad_for + 1, 0
