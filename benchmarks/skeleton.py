@@ -34,7 +34,9 @@ class SkeletonBenchmark(Benchmark):
     the search box is centred on the subject's size; ``start_at`` fixes the start frame of
     every recording (default: each recording's manual start, else 0)."""
 
-    version = "2"  # 2: the tracker restarts when it holds too few observations (issue 6)
+    # 2: the tracker restarts when it holds too few observations (issue 6); 3: gated
+    # assignment, and the start chosen among several fits by tracking half a second
+    version = "3"
 
     def __init__(
         self,

@@ -64,14 +64,15 @@ def test_markers_are_named_by_the_segment_they_sit_on(tracked):
     segments = marker_segments(rec, result, skeleton)
     names = marker_names(rec, result, skeleton)
     seg_names = skeleton.template.segment_names
-    right = 0
+    right = on_markers = 0
     for i, s in segments.items():
         true = rec.truth.labels[result.identities == i]
         true = true[true >= 0]
         if len(true):  # (an id seen only on ghosts has no true segment)
+            on_markers += 1
             right += rec.truth.marker_segment[np.bincount(true).argmax()] == s
         assert names[i].rsplit("_", 1)[0] == seg_names[s]
-    assert right / len(segments) >= 0.9
+    assert on_markers >= 10 and right / on_markers >= 0.9
     assert len(set(names.values())) == len(names)  # one name per marker
 
 

@@ -143,7 +143,8 @@ def test_body_leaving_the_volume_and_coming_back_is_found_again(tiny):
 
     rec = _with_frames(tiny, away)
     res = track(rec, rec.truth.skeleton())
-    assert res.reinitializations >= 1
+    assert res.reinitializations == len(res.restart_frames) >= 1
+    assert 180 <= res.restart_frames[0] < 200  # where the body came back
     after = slice(rec.offsets[200], rec.offsets[-1])
     assert np.mean(res.identities[after] >= 0) > 0.8
     assert np.all(np.isfinite(res.root))
@@ -166,3 +167,30 @@ def test_track_command_with_wrong_parameter_names_names_them(tmp_path, tiny, cap
     code = main(["track", "--template", "tiny", "--params", str(params), "--recording", str(path)])
     assert code == 2
     assert "length_leg" in capsys.readouterr().err
+
+
+def test_a_lost_marker_does_not_displace_a_pair_within_the_gate():
+    # marker 0 is lost (its point is gone) and predicted 12 cm from marker 1's point; the
+    # plain Hungarian method must pair both markers and pairs 0 with that point, 1 with a
+    # point 6 cm off: both beyond the 5 cm gate, so nothing is labeled
+    from tracker.track import _gated_pairs
+
+    pred = np.array([[0.12, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    obs = np.array([[0.0, 0.0, 0.0], [-0.06, 0.0, 0.0], [3.0, 0.0, 0.0]])
+    d2 = np.minimum(((obs[:, None] - pred[None]) ** 2).sum(axis=2), 1.0)
+    rows, cols = _gated_pairs(d2, 0.05)
+    assert rows.tolist() == [0] and cols.tolist() == [1]
+
+
+def test_start_candidates_include_the_body_turned_half_way(human_recordings):
+    # front and back are nearly alike to round cylinders: the tracker must get to try both
+    from tracker.initialize import _heading, candidates
+    from tracker.model import SkeletonArrays
+    from tracker.track import TrackerSettings
+
+    rec = human_recordings[1]
+    arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
+    starts = candidates(arr, rec.frame(rec.truth.manual_start_frame or 0), TrackerSettings())
+    headings = np.array([_heading(q[0]) for _, q, _, _ in starts])
+    turn = np.abs((headings[1:] - headings[0] + np.pi) % (2 * np.pi) - np.pi)
+    assert len(starts) >= 2 and turn.max() > np.pi / 2

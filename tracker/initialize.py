@@ -2,8 +2,10 @@
 
 The skeleton is fitted into the marker cloud of one frame from several starting headings
 (robust Gauss-Newton on the distance of every point to its best-fitting muscle cylinder,
-Eq. 6), the best fit is refined, and every point that then lies on a cylinder surface is
+Eq. 6), the best few are refined, and every point that then lies on a cylinder surface is
 attached to that segment as a marker, with its offset in the segment's frame.
+:func:`candidates` returns the distinct refined fits, best first; the tracker chooses
+among them by tracking a few frames with each.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from tracker import kernels
 from tracker.kinematics import identity_quaternions
 from tracker.model import SkeletonArrays
 
-__all__ = ["initialize"]
+__all__ = ["candidates"]
 
 N_HEADINGS = 8
 COARSE_ITERATIONS = 15
@@ -28,9 +30,17 @@ def _yaw(angle: float) -> np.ndarray:
     return np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
 
 
-def initialize(arr: SkeletonArrays, obs: np.ndarray, settings):
-    """Pose (root, quaternions) fitted to ``obs`` and the markers attached: segment
-    indices (K,) and offsets (K, 3) in each segment's frame."""
+def candidates(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tuple]:
+    """Distinct fits of the skeleton into ``obs``, best cylinder cost first, each as
+    (root, quaternions, segments (K,), offsets (K, 3) in each segment's frame).
+
+    A body seen from one frame is nearly as well explained facing the other way (muscle
+    cylinders are round; only joint limits and the feet tell front from back), so besides
+    the fits from the best headings the best fit turned about the vertical by half a turn
+    competes too; the tracker chooses among them by tracking a few frames with each.
+    ``guess`` (root, quaternions), the pose tracked so far when the tracker starts again,
+    is fitted too: a body in an unusual pose (lying, upside down) is not found from
+    upright headings, and a held trunk is often right while a limb is lost."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
@@ -38,7 +48,7 @@ def initialize(arr: SkeletonArrays, obs: np.ndarray, settings):
     quats = identity_quaternions(nb)
     root = np.zeros(3)
     if len(obs) == 0:
-        return root, quats, np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+        return [(root, quats, np.zeros(0, dtype=np.int64), np.zeros((0, 3)))]
     kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
     rest_centre = 0.5 * (start + end).mean(axis=0)
     centroid = np.median(obs, axis=0)
@@ -51,27 +61,61 @@ def initialize(arr: SkeletonArrays, obs: np.ndarray, settings):
             joint_damping, scale, rot, start, end,
         )  # fmt: skip
 
-    # Rigid fits from several headings (joints held at rest), then the best few set free.
-    rigid = []
-    for k in range(N_HEADINGS):
-        angle = 2 * np.pi * k / N_HEADINGS
+    def rigid_fit(angle):
         q = identity_quaternions(nb)
         q[0] = _yaw(angle)
         c, s = np.cos(angle), np.sin(angle)
         x, y, z = rest_centre
         r = centroid - np.array([c * x - s * y, s * x + c * y, z])
-        cost = fit(r, q, COARSE_ITERATIONS, 1e6, 3 * ROBUST_SCALE)
-        rigid.append((cost, r, q))
-    rigid.sort(key=lambda item: item[0])
-    best = None
-    for _, r, q in rigid[:N_REFINED]:
-        fit(r, q, FINE_ITERATIONS, 0.0, 2 * ROBUST_SCALE)
-        cost = fit(r, q, FINE_ITERATIONS, 0.0, ROBUST_SCALE)
-        if best is None or cost < best[0]:
-            best = (cost, r, q)
-    _, root, quats = best
-    kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
+        return fit(r, q, COARSE_ITERATIONS, 1e6, 3 * ROBUST_SCALE), r, q
 
+    def free_fit(r, q):
+        fit(r, q, FINE_ITERATIONS, 0.0, 2 * ROBUST_SCALE)
+        return fit(r, q, FINE_ITERATIONS, 0.0, ROBUST_SCALE), r, q
+
+    # Rigid fits from several headings (joints held at rest), then the best few set free.
+    rigid = sorted(
+        (rigid_fit(2 * np.pi * k / N_HEADINGS) for k in range(N_HEADINGS)), key=lambda c: c[0]
+    )
+    fits = sorted((free_fit(r, q) for _, r, q in rigid[:N_REFINED]), key=lambda c: c[0])
+    # the best fit's heading turned by half a turn, unless a fit already faces that way
+    heading = _heading(fits[0][2][0])
+    turned = heading + np.pi
+    if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in fits):
+        fits.append(free_fit(*rigid_fit(turned)[1:]))
+        fits.sort(key=lambda c: c[0])
+    if guess is not None:
+        r, q = guess[0].copy(), guess[1].copy()
+        fit(r, q, FINE_ITERATIONS, 0.0, 5 * ROBUST_SCALE)
+        fits.append(free_fit(r, q))
+        fits.sort(key=lambda c: c[0])
+    out = []
+    for _, r, q in fits:
+        if any(_same_pose(r, q, o[0], o[1]) for o in out):
+            continue
+        out.append((r, q, *_attach(arr, obs, r, q, settings, rot, start, end)))
+    return out
+
+
+def _heading(q: np.ndarray) -> float:
+    """Yaw of the root's x axis, radians."""
+    w, x, y, z = q
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def _angle_between(a: float, b: float) -> float:
+    return float((a - b + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _same_pose(r1, q1, r2, q2) -> bool:
+    """Two fits that converged to one pose (root within 2 cm, every body within ~3 deg)."""
+    return bool(np.linalg.norm(r1 - r2) < 0.02 and np.min(np.abs(np.sum(q1 * q2, axis=1))) > 0.9997)
+
+
+def _attach(arr, obs, root, quats, settings, rot, start, end):
+    """Markers for the pose: every point on a cylinder surface, clear of the points already
+    taken (segment indices and offsets in the segment's frame)."""
+    kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
     seg, off, kept = [], [], []
     for z in obs:
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
@@ -86,4 +130,4 @@ def initialize(arr: SkeletonArrays, obs: np.ndarray, settings):
         )
         off.append(local)
         kept.append(z)
-    return root, quats, np.array(seg, dtype=np.int64), np.array(off).reshape(-1, 3)
+    return np.array(seg, dtype=np.int64), np.array(off).reshape(-1, 3)

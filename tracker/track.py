@@ -4,16 +4,20 @@ For bone parameters B (a :class:`~tracker.template.Skeleton`) the tracker:
 
 1. fits the skeleton into the unlabeled cloud of the start frame and attaches every point
    that lies on a muscle cylinder to that segment as a marker (after Schubert et al. 2015;
-   :mod:`tracker.initialize`);
+   :mod:`tracker.initialize`); of the distinct fits (several headings, and the best one
+   turned half way: round cylinders hardly tell front from back) it keeps the one that
+   tracks the next ``probe_time`` seconds best by Eq. 4;
 2. per frame (after Meyer et al. 2014): predicts every marker from the configuration
    extrapolated at constant velocity, associates observations to markers with the Hungarian
-   method and a gating distance (an observation too far from every prediction stays
-   unlabeled; markers lost for a while get a second, wider chance), solves C_t by
-   Levenberg-Marquardt on the squared marker residuals plus the joint-limit cost l(C_t)
-   (Eq. 3's f-hat), lets each marker's offset follow the skin, moves a marker to another
-   segment when that one keeps explaining it better, pulls limbs towards unlabeled points
-   near the body so that their markers are re-acquired, makes new markers from points that
-   keep appearing on a cylinder surface, and starts again when the body was lost;
+   method and a gating distance (leaving a point or a marker unpaired costs the gate
+   squared, so an observation too far from every prediction stays unlabeled and no pair
+   beyond the gate displaces one within it; markers lost for a while get a second, wider
+   chance), solves C_t by Levenberg-Marquardt on the squared marker residuals plus the
+   joint-limit cost l(C_t) (Eq. 3's f-hat), lets each marker's offset follow the skin,
+   moves a marker to another segment when that one keeps explaining it better, pulls limbs
+   towards unlabeled points near the body so that their markers are re-acquired, makes new
+   markers from points that keep appearing on a cylinder surface, and starts again when
+   the body was lost (the pose it held competes with the fresh fits);
 3. scores every frame with f-hat, CY (Eq. 7), UO (share of unlabeled observations) and COV
    (share of segments with no marker seen in the last second), and averages over a fixed
    frame range: Eq. 4 is alpha . F, Eq. 3 is f-hat alone.
@@ -29,7 +33,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from tracker import kernels
-from tracker.initialize import initialize
+from tracker.initialize import candidates
 from tracker.model import SkeletonArrays
 from tracker.recording import Recording
 from tracker.template import Skeleton
@@ -75,6 +79,7 @@ class TrackerSettings:
     soft_lost_share: float = 0.8  # labeled share of observations (at most the template's
     # marker count) below which a frame is bad
     soft_lost_time: float = 0.25  # s of bad frames in a row after which the tracker restarts
+    probe_time: float = 0.5  # s tracked from each candidate start to choose one
 
 
 @dataclass
@@ -96,6 +101,7 @@ class TrackResult:
     cpu_time: float
     n_markers: int
     reinitializations: int
+    restart_frames: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     truth: dict = field(default_factory=dict)  # labeling accuracy, joint/root error
 
     def summary(self) -> dict:
@@ -170,6 +176,7 @@ def track(
         cpu_time=cpu,
         n_markers=int(state["n_markers"]),
         reinitializations=int(state["reinitializations"]),
+        restart_frames=state["restart_frames"],
     )
     if recording.truth is not None:
         from tracker.evaluate import truth_metrics
@@ -178,29 +185,41 @@ def track(
     return result
 
 
+def _gated_pairs(d2, gate):
+    """Rows and columns of the minimum-cost assignment in which leaving an observation or
+    a marker unpaired costs ``gate**2``, so that only pairs within the gate are made.
+
+    Plain Hungarian on ``d2`` must pair every marker when markers are fewer than
+    observations: a lost marker then takes some true point at any distance, and the marker
+    of that point takes the next, a chain that leaves good pairs behind (measured on a real
+    capture: five right-arm markers left unpaired at 0.2 cm from their predictions). With
+    the cost ``min(d2 - gate**2, 0)`` a pair beyond the gate gains nothing, so the
+    assignment maximizes the summed gain of gated pairs only."""
+    rows, cols = linear_sum_assignment(np.minimum(d2 - gate**2, 0.0))
+    ok = d2[rows, cols] < gate**2
+    return rows[ok], cols[ok]
+
+
 def _associate(d2, in_use, mk, t, cfg):
-    """Hungarian method on squared distances with the gate; then markers lost for a while
-    get a second chance at the points left over, with the wider ``reacquire_gate`` (a
-    held limb is farther from where it really is). Wrong second-chance pairs are dropped
-    by the post-solve check in :func:`tracker.kernels.finish_frame`."""
+    """Gated assignment (:func:`_gated_pairs`); then markers lost for a while get a second
+    chance at the points left over, with the wider ``reacquire_gate`` (a held limb is
+    farther from where it really is). Wrong second-chance pairs are dropped by the
+    post-solve check in :func:`tracker.kernels.finish_frame`."""
     empty = np.zeros(0, dtype=np.int64)
     if d2.size == 0:
         return empty, empty
-    rows, cols = linear_sum_assignment(d2)
-    ok = d2[rows, cols] < cfg.gate**2
-    pair_obs, pair_mk = rows[ok], in_use[cols[ok]]
+    pair_obs, cols = _gated_pairs(d2, cfg.gate)
+    pair_mk = in_use[cols]
     lost = (mk.state[in_use] == CONFIRMED) & (mk.last[in_use] < t - 1)
-    lost[cols[ok]] = False
+    lost[cols] = False
     lost = np.flatnonzero(lost)
     left = np.ones(d2.shape[0], dtype=bool)
     left[pair_obs] = False
     left = np.flatnonzero(left)
     if len(lost) and len(left):
-        sub = d2[np.ix_(left, lost)]
-        r2, c2 = linear_sum_assignment(sub)
-        ok2 = sub[r2, c2] < cfg.reacquire_gate**2
-        pair_obs = np.concatenate([pair_obs, left[r2[ok2]]])
-        pair_mk = np.concatenate([pair_mk, in_use[lost[c2[ok2]]]])
+        r2, c2 = _gated_pairs(d2[np.ix_(left, lost)], cfg.reacquire_gate)
+        pair_obs = np.concatenate([pair_obs, left[r2]])
+        pair_mk = np.concatenate([pair_mk, in_use[lost[c2]]])
     return pair_obs.astype(np.int64), pair_mk.astype(np.int64)
 
 
@@ -223,19 +242,24 @@ def _kernel_settings(cfg: TrackerSettings, rate: float) -> KernelSettings:
     return KernelSettings(**own, **frames)
 
 
-def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings):
-    """The frame loop: two compiled calls per frame around scipy's Hungarian method."""
-    n_t, nb, ns = rec.n_frames, arr.n_bodies, arr.n_segments
-    cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
-    kcfg = _kernel_settings(cfg, rec.rate)
-    sk = arr.for_kernels()
-    roots = np.full((n_t, 3), np.nan)
-    quats_out = np.full((n_t, nb, 4), np.nan)
-    identities = np.full(rec.n_points, -1, dtype=np.int64)
-    terms = np.zeros((n_t, len(TERMS)))
-    terms[:t0, 1] = rec.counts()[:t0] * cfg.cy_cap**2
-    terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
+@dataclass
+class _Body:
+    """What the frame loop carries from one frame to the next."""
 
+    root: np.ndarray
+    quats: np.ndarray
+    prev_root: np.ndarray
+    prev_quats: np.ndarray
+    moving: np.ndarray
+    mk: MarkerState
+    state: np.ndarray  # [last refit frame, next marker id]
+
+
+def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
+    """A body in the pose of an initialization ``start`` (root, quats, segments, offsets),
+    its markers seen at frame t with public ids from ``next_id``."""
+    root, quats, seg0, off0 = start
+    k = min(len(seg0), cap)
     mk = MarkerState(
         seg=np.full(cap, -1, dtype=np.int64),
         off=np.zeros((cap, 3)),
@@ -247,21 +271,100 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         ids=np.arange(cap, dtype=np.int64),  # slot -> public marker id
         anchor=np.zeros((cap, 3)),  # offset when the marker was put on
     )
-    root, quats, seg0, off0 = initialize(arr, rec.frame(t0), cfg)
-    k = min(len(seg0), cap)
-    mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t0
+    mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t
     mk.anchor[:k] = off0[:k]
-    mk.hits[:k] = cfg.confirm_hits
+    mk.hits[:k] = confirm_hits
+    mk.ids[:k] = np.arange(next_id, next_id + k)
+    return _Body(
+        root=root.copy(), quats=quats.copy(), prev_root=root.copy(), prev_quats=quats.copy(),
+        moving=np.ones(len(quats), dtype=bool), mk=mk,
+        state=np.array([-(10**9), max(cap, next_id + k)], dtype=np.int64),
+    )  # fmt: skip
 
-    rot = np.empty((nb, 3, 3))
-    start = np.empty((ns, 3))
-    end = np.empty((ns, 3))
-    pred = np.zeros((cap, 3))
-    prev_root, prev_quats = root.copy(), quats.copy()
-    moving = np.ones(nb, dtype=bool)
-    state = np.array([-(10**9), cap], dtype=np.int64)  # last refit frame, next marker id
-    points, offsets = rec.points, rec.offsets
-    lost_for, reinits = 0, 0
+
+class _Loop:
+    """The per-frame work shared by the tracking run and the probes that choose a start."""
+
+    def __init__(self, rec: Recording, arr: SkeletonArrays, cfg: TrackerSettings, cap: int):
+        nb, ns = arr.n_bodies, arr.n_segments
+        self.pred = np.zeros((cap, 3))
+        self.rec, self.cfg, self.sk = rec, cfg, arr.for_kernels()
+        self.kcfg = _kernel_settings(cfg, rec.rate)
+        self.rot, self.start, self.end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
+        # a point written twice in a frame is one observation: the tracker sees it once,
+        # and the repeat stays unlabeled (it must not become a second marker)
+        self.repeated = rec.repeated_points
+        self.has_repeat = np.zeros(rec.n_frames, dtype=bool)
+        at = np.flatnonzero(self.repeated)
+        self.has_repeat[np.searchsorted(rec.offsets, at, side="right") - 1] = True
+
+    def observations(self, t):
+        """Frame t's points as the tracker sees them, and the rows they came from (None:
+        all rows of the frame, in order)."""
+        a, b = self.rec.offsets[t], self.rec.offsets[t + 1]
+        if not self.has_repeat[t]:
+            return self.rec.points[a:b], None
+        rows = a + np.flatnonzero(~self.repeated[a:b])
+        return self.rec.points[rows], rows
+
+    def step(self, t, body: _Body, identities, terms) -> int:
+        """Track frame t: predict, associate, solve, update the markers; writes frame t's
+        identities and terms; returns the number of pairs used."""
+        obs, rows = self.observations(t)
+        base, out_ids = self.rec.offsets[t], identities
+        if rows is not None:
+            base, out_ids = 0, np.full(len(rows), -1, dtype=np.int64)
+        pred = self.pred
+        d2, in_use = kernels.predict_frame(
+            body.root, body.quats, body.prev_root, body.prev_quats, body.moving, self.sk,
+            body.mk, obs, self.rot, self.start, self.end, pred,
+        )  # fmt: skip
+        pair_obs, pair_mk = _associate(d2, in_use, body.mk, t, self.cfg)
+        n_pairs = kernels.finish_frame(
+            t, obs, pair_obs, pair_mk, body.root, body.quats, body.prev_root, body.prev_quats,
+            body.moving, self.sk, body.mk, self.kcfg, self.rot, self.start, self.end, pred,
+            base, out_ids, terms, body.state,
+        )  # fmt: skip
+        if rows is not None:  # the repeats are observations left unlabeled (UO)
+            identities[rows] = out_ids
+            n_points = self.rec.offsets[t + 1] - self.rec.offsets[t]
+            terms[t, 2] = 1.0 - np.count_nonzero(out_ids >= 0) / n_points
+        return n_pairs
+
+    def choose(self, starts, t, cap, next_id, probe_time) -> _Body:
+        """The start that tracks the next ``probe_time`` seconds best by Eq. 4 (the fits
+        of one frame cannot tell a body from its half-turned twin; motion can)."""
+        body = _body_from(starts[0], t, cap, next_id, self.cfg.confirm_hits)
+        end = min(self.rec.n_frames, t + max(1, int(round(probe_time * self.rec.rate))))
+        if len(starts) == 1 or end - t < 2:
+            return body
+        best = None
+        for start in starts:
+            probe = _body_from(start, t, cap, next_id, self.cfg.confirm_hits)
+            ids = np.full(self.rec.n_points, -1, dtype=np.int64)
+            terms = np.zeros((self.rec.n_frames, len(TERMS)))
+            for u in range(t, end):
+                self.step(u, probe, ids, terms)
+            score = float(np.dot(ALPHA, terms[t:end].mean(axis=0)))
+            if best is None or score < best[0]:
+                best = (score, start)
+        return _body_from(best[1], t, cap, next_id, self.cfg.confirm_hits)
+
+
+def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings):
+    """The frame loop: two compiled calls per frame around scipy's Hungarian method."""
+    n_t, nb = rec.n_frames, arr.n_bodies
+    cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
+    loop = _Loop(rec, arr, cfg, cap)
+    roots = np.full((n_t, 3), np.nan)
+    quats_out = np.full((n_t, nb, 4), np.nan)
+    identities = np.full(rec.n_points, -1, dtype=np.int64)
+    terms = np.zeros((n_t, len(TERMS)))
+    terms[:t0, 1] = rec.counts()[:t0] * cfg.cy_cap**2
+    terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
+
+    body = loop.choose(candidates(arr, loop.observations(t0)[0], cfg), t0, cap, 0, cfg.probe_time)
+    lost_for, restarts = 0, []
     # points needed to start again after losing the body: half the template's markers
     n_template = int(skeleton.template.marker_counts.sum())
     enough = max(MIN_PAIRS, n_template // 2)
@@ -269,59 +372,31 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     # twice as long after each such restart until the tracker holds the body for a while.
     soft = max(1, int(round(cfg.soft_lost_time * rec.rate)))
     bad_for, good_for, wait = 0, 0, soft
-    # a point written twice in a frame is one observation: the tracker sees it once, and
-    # the repeat stays unlabeled (it must not become a second marker)
-    repeated = rec.repeated_points
-    has_repeat = np.zeros(n_t, dtype=bool)
-    has_repeat[np.searchsorted(offsets, np.flatnonzero(repeated), side="right") - 1] = True
     for t in range(t0, n_t):
-        base = offsets[t]
-        obs = points[base : offsets[t + 1]]
-        out_ids, rows = identities, None
-        if has_repeat[t]:
-            rows = base + np.flatnonzero(~repeated[base : offsets[t + 1]])
-            obs, base = points[rows], 0
-            out_ids = np.full(len(rows), -1, dtype=np.int64)
+        n_obs = len(loop.observations(t)[0])
         if good_for >= soft:
             wait = soft
-        if (lost_for >= LOST_FRAMES or bad_for >= wait) and len(obs) >= enough:  # start again
+        if (lost_for >= LOST_FRAMES or bad_for >= wait) and n_obs >= enough:  # start again
             wait = wait * 2 if bad_for >= wait else soft
-            bad_for = 0
-            root[:], quats[:], seg0, off0 = initialize(arr, obs, cfg)
-            prev_root[:], prev_quats[:] = root, quats
-            mk.state[:], mk.seg[:] = 0, -1
-            k = min(len(seg0), cap)
-            mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t
-            mk.anchor[:k] = off0[:k]
-            mk.hits[:k] = cfg.confirm_hits
-            mk.ids[:k] = np.arange(state[1], state[1] + k)
-            state[1] += k
-            moving[:] = True
-            lost_for, reinits = 0, reinits + 1
-        d2, in_use = kernels.predict_frame(
-            root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, start, end, pred
-        )
-        pair_obs, pair_mk = _associate(d2, in_use, mk, t, cfg)
-        n_pairs = kernels.finish_frame(
-            t, obs, pair_obs, pair_mk, root, quats, prev_root, prev_quats, moving, sk, mk,
-            kcfg, rot, start, end, pred, base, out_ids, terms, state,
-        )  # fmt: skip
-        if rows is not None:  # the repeats are observations left unlabeled (UO)
-            identities[rows] = out_ids
-            terms[t, 2] = 1.0 - np.count_nonzero(out_ids >= 0) / (offsets[t + 1] - offsets[t])
+            bad_for, lost_for = 0, 0
+            starts = candidates(arr, loop.observations(t)[0], cfg, (body.root, body.quats))
+            body = loop.choose(starts, t, cap, int(body.state[1]), cfg.probe_time)
+            restarts.append(t)
+        n_pairs = loop.step(t, body, identities, terms)
         lost_for = lost_for + 1 if n_pairs < MIN_PAIRS else 0
-        if n_pairs < cfg.soft_lost_share * min(len(obs), n_template):  # ghosts aside
+        if n_pairs < cfg.soft_lost_share * min(n_obs, n_template):  # ghosts aside
             bad_for, good_for = bad_for + 1, 0
         else:
             bad_for, good_for = 0, good_for + 1
-        roots[t], quats_out[t] = root, quats
+        roots[t], quats_out[t] = body.root, body.quats
     return {
         "root": roots,
         "quats": quats_out,
         "identities": identities,
         "terms": {name: terms[:, i] for i, name in enumerate(TERMS)},
-        "n_markers": int(state[1]),
-        "reinitializations": reinits,
+        "n_markers": int(body.state[1]),
+        "reinitializations": len(restarts),
+        "restart_frames": np.array(restarts, dtype=np.int64),
     }
 
 
