@@ -182,15 +182,35 @@ def test_a_lost_marker_does_not_displace_a_pair_within_the_gate():
     assert rows.tolist() == [0] and cols.tolist() == [1]
 
 
-def test_start_candidates_include_the_body_turned_half_way(human_recordings):
+def test_start_fits_include_the_body_turned_half_way(human_recordings):
     # front and back are nearly alike to round cylinders: the tracker must get to try both
-    from tracker.initialize import _heading, candidates
+    from tracker.initialize import _heading, fits
     from tracker.model import SkeletonArrays
     from tracker.track import TrackerSettings
 
     rec = human_recordings[1]
     arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
-    starts = candidates(arr, rec.frame(rec.truth.manual_start_frame or 0), TrackerSettings())
-    headings = np.array([_heading(q[0]) for _, q, _, _ in starts])
+    found = fits(arr, rec.frame(rec.truth.manual_start_frame or 0), TrackerSettings())
+    headings = np.array([_heading(q[0]) for _, _, q in found])
     turn = np.abs((headings[1:] - headings[0] + np.pi) % (2 * np.pi) - np.pi)
-    assert len(starts) >= 2 and turn.max() > np.pi / 2
+    assert [c for c, _, _ in found] == sorted(c for c, _, _ in found)
+    assert turn.max() > np.pi / 2
+
+
+def test_a_restart_can_keep_the_pose_it_held(human_recordings):
+    # the pose held so far competes with the fresh fits: given the true pose, the fit
+    # starting from it is kept (it explains the cloud best) and stays near the truth
+    from tracker.initialize import fits
+    from tracker.model import SkeletonArrays
+    from tracker.track import TrackerSettings
+
+    rec = human_recordings[1]
+    res = track(rec, rec.truth.skeleton())
+    t = rec.n_frames // 2
+    held = (res.root[t].copy(), res.quaternions[t].copy())
+    arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
+    without = fits(arr, rec.frame(t), TrackerSettings())
+    with_held = fits(arr, rec.frame(t), TrackerSettings(), guess=held)
+    assert len(with_held) == len(without) + 1
+    assert with_held[0][0] <= without[0][0]
+    assert np.linalg.norm(with_held[0][1] - held[0]) < 0.05

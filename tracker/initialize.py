@@ -4,8 +4,8 @@ The skeleton is fitted into the marker cloud of one frame from several starting 
 (robust Gauss-Newton on the distance of every point to its best-fitting muscle cylinder,
 Eq. 6), the best few are refined, and every point that then lies on a cylinder surface is
 attached to that segment as a marker, with its offset in the segment's frame.
-:func:`candidates` returns the distinct refined fits, best first; the tracker chooses
-among them by tracking a few frames with each.
+:func:`fits` returns every refined fit, best first (the best one turned by half a turn
+among them); :func:`initialize` attaches the markers for the best.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from tracker import kernels
 from tracker.kinematics import identity_quaternions
 from tracker.model import SkeletonArrays
 
-__all__ = ["candidates"]
+__all__ = ["fits", "initialize"]
 
 N_HEADINGS = 8
 COARSE_ITERATIONS = 15
@@ -30,26 +30,38 @@ def _yaw(angle: float) -> np.ndarray:
     return np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
 
 
-def candidates(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tuple]:
-    """Distinct fits of the skeleton into ``obs``, best cylinder cost first, each as
-    (root, quaternions, segments (K,), offsets (K, 3) in each segment's frame).
-
-    A body seen from one frame is nearly as well explained facing the other way (muscle
-    cylinders are round; only joint limits and the feet tell front from back), so besides
-    the fits from the best headings the best fit turned about the vertical by half a turn
-    competes too; the tracker chooses among them by tracking a few frames with each.
-    ``guess`` (root, quaternions), the pose tracked so far when the tracker starts again,
-    is fitted too: a body in an unusual pose (lying, upside down) is not found from
-    upright headings, and a held trunk is often right while a limb is lost."""
+def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None):
+    """Pose (root, quaternions) fitted to ``obs`` and the markers attached: segment
+    indices (K,) and offsets (K, 3) in each segment's frame. ``guess`` (root, quaternions)
+    is a further starting pose: the one tracked so far, when the tracker starts again."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
     end = np.empty((ns, 3))
-    quats = identity_quaternions(nb)
-    root = np.zeros(3)
     if len(obs) == 0:
-        return [(root, quats, np.zeros(0, dtype=np.int64), np.zeros((0, 3)))]
-    kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
+        empty = np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+        return np.zeros(3), identity_quaternions(nb), *empty
+    _, root, quats = fits(arr, obs, settings, guess)[0]
+    return root, quats, *_attach(arr, obs, root, quats, settings, rot, start, end)
+
+
+def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tuple]:
+    """Fits of the skeleton into the (non-empty) cloud ``obs`` as (cost, root, quaternions),
+    lowest robust cylinder cost first.
+
+    Rigid fits from several headings (joints held at rest), then the best few set free.
+    A body seen in one frame is nearly as well explained facing the other way (muscle
+    cylinders are round; only joint limits and the feet tell front from back), so the best
+    fit turned about the vertical by half a turn competes too, unless a fit already faces
+    that way. ``guess`` is fitted as well: a body in an unusual pose (lying, upside down)
+    is not found from upright headings, and a held trunk is often right while a limb is
+    lost."""
+    nb, ns = arr.n_bodies, arr.n_segments
+    rot = np.empty((nb, 3, 3))
+    start = np.empty((ns, 3))
+    end = np.empty((ns, 3))
+    rest = identity_quaternions(nb)
+    kernels.forward_kinematics(np.zeros(3), rest, arr.parent, arr.body, arr.bones, rot, start, end)
     rest_centre = 0.5 * (start + end).mean(axis=0)
     centroid = np.median(obs, axis=0)
     obs = np.ascontiguousarray(obs)
@@ -73,28 +85,18 @@ def candidates(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> li
         fit(r, q, FINE_ITERATIONS, 0.0, 2 * ROBUST_SCALE)
         return fit(r, q, FINE_ITERATIONS, 0.0, ROBUST_SCALE), r, q
 
-    # Rigid fits from several headings (joints held at rest), then the best few set free.
     rigid = sorted(
         (rigid_fit(2 * np.pi * k / N_HEADINGS) for k in range(N_HEADINGS)), key=lambda c: c[0]
     )
-    fits = sorted((free_fit(r, q) for _, r, q in rigid[:N_REFINED]), key=lambda c: c[0])
-    # the best fit's heading turned by half a turn, unless a fit already faces that way
-    heading = _heading(fits[0][2][0])
-    turned = heading + np.pi
-    if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in fits):
-        fits.append(free_fit(*rigid_fit(turned)[1:]))
-        fits.sort(key=lambda c: c[0])
+    out = sorted((free_fit(r, q) for _, r, q in rigid[:N_REFINED]), key=lambda c: c[0])
+    turned = _heading(out[0][2][0]) + np.pi
+    if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
+        out.append(free_fit(*rigid_fit(turned)[1:]))
     if guess is not None:
         r, q = guess[0].copy(), guess[1].copy()
         fit(r, q, FINE_ITERATIONS, 0.0, 5 * ROBUST_SCALE)
-        fits.append(free_fit(r, q))
-        fits.sort(key=lambda c: c[0])
-    out = []
-    for _, r, q in fits:
-        if any(_same_pose(r, q, o[0], o[1]) for o in out):
-            continue
-        out.append((r, q, *_attach(arr, obs, r, q, settings, rot, start, end)))
-    return out
+        out.append(free_fit(r, q))
+    return sorted(out, key=lambda c: c[0])
 
 
 def _heading(q: np.ndarray) -> float:
@@ -105,11 +107,6 @@ def _heading(q: np.ndarray) -> float:
 
 def _angle_between(a: float, b: float) -> float:
     return float((a - b + np.pi) % (2 * np.pi) - np.pi)
-
-
-def _same_pose(r1, q1, r2, q2) -> bool:
-    """Two fits that converged to one pose (root within 2 cm, every body within ~3 deg)."""
-    return bool(np.linalg.norm(r1 - r2) < 0.02 and np.min(np.abs(np.sum(q1 * q2, axis=1))) > 0.9997)
 
 
 def _attach(arr, obs, root, quats, settings, rot, start, end):

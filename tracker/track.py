@@ -4,9 +4,8 @@ For bone parameters B (a :class:`~tracker.template.Skeleton`) the tracker:
 
 1. fits the skeleton into the unlabeled cloud of the start frame and attaches every point
    that lies on a muscle cylinder to that segment as a marker (after Schubert et al. 2015;
-   :mod:`tracker.initialize`); of the distinct fits (several headings, and the best one
-   turned half way: round cylinders hardly tell front from back) it keeps the one that
-   tracks the next ``probe_time`` seconds best by Eq. 4;
+   :mod:`tracker.initialize`; the best fit turned half way competes with the fits from
+   the best headings, since round cylinders hardly tell front from back);
 2. per frame (after Meyer et al. 2014): predicts every marker from the configuration
    extrapolated at constant velocity, associates observations to markers with the Hungarian
    method and a gating distance (leaving a point or a marker unpaired costs the gate
@@ -33,7 +32,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from tracker import kernels
-from tracker.initialize import candidates
+from tracker.initialize import initialize
 from tracker.model import SkeletonArrays
 from tracker.recording import Recording
 from tracker.template import Skeleton
@@ -79,7 +78,6 @@ class TrackerSettings:
     soft_lost_share: float = 0.8  # labeled share of observations (at most the template's
     # marker count) below which a frame is bad
     soft_lost_time: float = 0.25  # s of bad frames in a row after which the tracker restarts
-    probe_time: float = 0.5  # s tracked from each candidate start to choose one
 
 
 @dataclass
@@ -283,7 +281,7 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
 
 
 class _Loop:
-    """The per-frame work shared by the tracking run and the probes that choose a start."""
+    """The per-frame work of the frame loop, with its buffers."""
 
     def __init__(self, rec: Recording, arr: SkeletonArrays, cfg: TrackerSettings, cap: int):
         nb, ns = arr.n_bodies, arr.n_segments
@@ -307,10 +305,10 @@ class _Loop:
         rows = a + np.flatnonzero(~self.repeated[a:b])
         return self.rec.points[rows], rows
 
-    def step(self, t, body: _Body, identities, terms) -> int:
-        """Track frame t: predict, associate, solve, update the markers; writes frame t's
-        identities and terms; returns the number of pairs used."""
-        obs, rows = self.observations(t)
+    def step(self, t, obs, rows, body: _Body, identities, terms) -> int:
+        """Track frame t (``obs``, ``rows`` from :meth:`observations`): predict, associate,
+        solve, update the markers; writes frame t's identities and terms; returns the
+        number of pairs used."""
         base, out_ids = self.rec.offsets[t], identities
         if rows is not None:
             base, out_ids = 0, np.full(len(rows), -1, dtype=np.int64)
@@ -331,31 +329,13 @@ class _Loop:
             terms[t, 2] = 1.0 - np.count_nonzero(out_ids >= 0) / n_points
         return n_pairs
 
-    def choose(self, starts, t, cap, next_id, probe_time) -> _Body:
-        """The start that tracks the next ``probe_time`` seconds best by Eq. 4 (the fits
-        of one frame cannot tell a body from its half-turned twin; motion can)."""
-        body = _body_from(starts[0], t, cap, next_id, self.cfg.confirm_hits)
-        end = min(self.rec.n_frames, t + max(1, int(round(probe_time * self.rec.rate))))
-        if len(starts) == 1 or end - t < 2:
-            return body
-        best = None
-        for start in starts:
-            probe = _body_from(start, t, cap, next_id, self.cfg.confirm_hits)
-            ids = np.full(self.rec.n_points, -1, dtype=np.int64)
-            terms = np.zeros((self.rec.n_frames, len(TERMS)))
-            for u in range(t, end):
-                self.step(u, probe, ids, terms)
-            score = float(np.dot(ALPHA, terms[t:end].mean(axis=0)))
-            if best is None or score < best[0]:
-                best = (score, start)
-        return _body_from(best[1], t, cap, next_id, self.cfg.confirm_hits)
-
 
 def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings):
     """The frame loop: two compiled calls per frame around scipy's Hungarian method."""
     n_t, nb = rec.n_frames, arr.n_bodies
     cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
     loop = _Loop(rec, arr, cfg, cap)
+    hits = cfg.confirm_hits
     roots = np.full((n_t, 3), np.nan)
     quats_out = np.full((n_t, nb, 4), np.nan)
     identities = np.full(rec.n_points, -1, dtype=np.int64)
@@ -363,7 +343,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     terms[:t0, 1] = rec.counts()[:t0] * cfg.cy_cap**2
     terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
 
-    body = loop.choose(candidates(arr, loop.observations(t0)[0], cfg), t0, cap, 0, cfg.probe_time)
+    body = _body_from(initialize(arr, loop.observations(t0)[0], cfg), t0, cap, 0, hits)
     lost_for, restarts = 0, []
     # points needed to start again after losing the body: half the template's markers
     n_template = int(skeleton.template.marker_counts.sum())
@@ -373,16 +353,17 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     soft = max(1, int(round(cfg.soft_lost_time * rec.rate)))
     bad_for, good_for, wait = 0, 0, soft
     for t in range(t0, n_t):
-        n_obs = len(loop.observations(t)[0])
+        obs, rows = loop.observations(t)
+        n_obs = len(obs)
         if good_for >= soft:
             wait = soft
         if (lost_for >= LOST_FRAMES or bad_for >= wait) and n_obs >= enough:  # start again
             wait = wait * 2 if bad_for >= wait else soft
             bad_for, lost_for = 0, 0
-            starts = candidates(arr, loop.observations(t)[0], cfg, (body.root, body.quats))
-            body = loop.choose(starts, t, cap, int(body.state[1]), cfg.probe_time)
+            start = initialize(arr, obs, cfg, guess=(body.root, body.quats))
+            body = _body_from(start, t, cap, int(body.state[1]), hits)
             restarts.append(t)
-        n_pairs = loop.step(t, body, identities, terms)
+        n_pairs = loop.step(t, obs, rows, body, identities, terms)
         lost_for = lost_for + 1 if n_pairs < MIN_PAIRS else 0
         if n_pairs < cfg.soft_lost_share * min(n_obs, n_template):  # ghosts aside
             bad_for, good_for = bad_for + 1, 0
