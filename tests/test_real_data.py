@@ -39,8 +39,6 @@ FRAMES = {  # from the table in REAL_DIR / README.md
 }
 HDM = "HDM_mm_01-02_03_120"
 SMALL = "cmu_dribble_shoot_basketball"
-# Measured with human_male, seed 0: purity where it misses the bar; frames not lost and
-# re-initializations of every file
 FITTED_DIR = Path(__file__).parent / "data" / "fitted"
 FITTED = {  # file -> the fit of its subject (make fit-real)
     "01_01": "01",
@@ -54,10 +52,10 @@ FITTED = {  # file -> the fit of its subject (make fit-real)
 # lost and re-initializations of every file
 PURITY_MISSED: dict[str, str] = {}  # every file meets the purity bar at seed 0
 LOSS_MEASURED = {
-    "01_01": (0.873, 8),
-    "85_02": (0.742, 7),
+    "01_01": (0.995, 6),
+    "85_02": (1.0, 1),
     "85_12": (1.0, 0),
-    HDM: (0.957, 6),
+    HDM: (1.0, 0),
     "cmu_02_05": (1.0, 0),
     SMALL: (1.0, 0),
 }
@@ -176,7 +174,7 @@ def test_bar_no_lost_track(rows, stem):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured *0 53.1%, *1 52.7%, *2 55.8% with the fitted template, seed 0: a copy "
+    reason="measured *0 50.6%, *1 49.6%, *2 51.8% with the fitted template, seed 0: a copy "
     "and its marker are identical rows, so which one keeps the label is a coin toss",
 )
 def test_bar_hdm_ghosts_unlabeled_literally(rows):
