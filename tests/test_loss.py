@@ -32,7 +32,8 @@ def test_ground_truth_beats_skeletons_drawn_from_the_papers_box(small, dataset):
     strict=True,
     reason="measured with benchmark version 3: ground truth 0.0428, manual guess 0.0468 "
     "(ratio 1.09; version 2: 0.0272 and 0.0583). The ground truth's track slips at frame "
-    "1210 (the front half predicted 7 to 20 cm off), and f-hat reaches 3.4 there",
+    "1210, where the simulated head jumps 34 cm in one frame (the thorax bend follows a yaw "
+    "rate that jumps; README), and f-hat reaches 3.4 there",
 )
 def test_sheep_manual_guess_scores_clearly_worse_than_ground_truth(sheep_recording):
     tpl = load_template("sheep")
