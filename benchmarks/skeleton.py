@@ -35,7 +35,7 @@ class SkeletonBenchmark(Benchmark):
     every recording (default: each recording's manual start, else 0)."""
 
     # 2: the tracker restarts when it holds too few observations (issue 6); 3: gated
-    # assignment, and the start chosen among several fits by tracking half a second
+    # assignment, the half-turned fit and (at restarts) the held pose among the start fits
     version = "3"
 
     def __init__(

@@ -173,7 +173,7 @@ def track(
         frames_tracked=int(n_t - start_frame),
         cpu_time=cpu,
         n_markers=int(state["n_markers"]),
-        reinitializations=int(state["reinitializations"]),
+        reinitializations=len(state["restart_frames"]),
         restart_frames=state["restart_frames"],
     )
     if recording.truth is not None:
@@ -190,7 +190,7 @@ def _gated_pairs(d2, gate):
     Plain Hungarian on ``d2`` must pair every marker when markers are fewer than
     observations: a lost marker then takes some true point at any distance, and the marker
     of that point takes the next, a chain that leaves good pairs behind (measured on a real
-    capture: five right-arm markers left unpaired at 0.2 cm from their predictions). With
+    capture: five arm and back markers left unpaired 0.2 cm from their predictions). With
     the cost ``min(d2 - gate**2, 0)`` a pair beyond the gate gains nothing, so the
     assignment maximizes the summed gain of gated pairs only."""
     rows, cols = linear_sum_assignment(np.minimum(d2 - gate**2, 0.0))
@@ -376,7 +376,6 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         "identities": identities,
         "terms": {name: terms[:, i] for i, name in enumerate(TERMS)},
         "n_markers": int(body.state[1]),
-        "reinitializations": len(restarts),
         "restart_frames": np.array(restarts, dtype=np.int64),
     }
 
