@@ -35,8 +35,10 @@ class SkeletonBenchmark(Benchmark):
     every recording (default: each recording's manual start, else 0)."""
 
     # 2: the tracker restarts when it holds too few observations (issue 6); 3: gated
-    # assignment, the half-turned fit and (at restarts) the held pose among the start fits
-    version = "3"
+    # assignment, the half-turned fit and (at restarts) the held pose among the start fits;
+    # 4: simulator version 4 (the sheep bends into turns smoothly) and the best start fit
+    # tried moved down and up
+    version = "4"
 
     def __init__(
         self,

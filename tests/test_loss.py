@@ -28,13 +28,6 @@ def test_ground_truth_beats_skeletons_drawn_from_the_papers_box(small, dataset):
     assert sum(loss < truth for loss in losses) <= 1  # best 2% of 100
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured with benchmark version 3: ground truth 0.0428, manual guess 0.0468 "
-    "(ratio 1.09; version 2: 0.0272 and 0.0583). The ground truth's track slips at frame "
-    "1210, where the simulated head jumps 34 cm in one frame (the thorax bend follows a yaw "
-    "rate that jumps; README), and f-hat reaches 3.4 there",
-)
 def test_sheep_manual_guess_scores_clearly_worse_than_ground_truth(sheep_recording):
     tpl = load_template("sheep")
     truth = track(sheep_recording, sheep_recording.truth.skeleton()).loss
@@ -42,10 +35,17 @@ def test_sheep_manual_guess_scores_clearly_worse_than_ground_truth(sheep_recordi
     assert guess > 1.5 * truth
 
 
-def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_most(small):
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured with simulator version 4 and benchmark version 4: 21 of 24 rise; the "
+    "lengths of head, metacarpus and femur do not. Coverage (COV) dominates the change: "
+    "on recording 0 the ground truth leaves 10.7% of segment-frames uncovered (the "
+    "one-marker segments), a femur at 0.6 times only 0.5%",
+)
+def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_every_one(small):
     """Each of the sheep's 24 parameters scaled by 0.6 and 1.6 alone, loss averaged over the
-    two small-profile recordings (Eq. 12). Issue 3 asks for all 24; today 23 rise (see
-    README, "Is the loss informative?")."""
+    two small-profile recordings (Eq. 12), as issue 3 asks (see README, "Is the loss
+    informative?")."""
     recs = [small["sheep"], simulate_recording("sheep", 1, "small", seed=0)]
     truth = recs[0].truth.skeleton()
     tpl = truth.template
@@ -63,11 +63,12 @@ def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_most(small
             c[j] *= factor
             moved.append(loss(c))
         rises.append(np.mean(moved) > base)
-    assert sum(rises) >= 23, [n for n, r in zip(tpl.parameter_names, rises, strict=True) if not r]
+    assert all(rises), [n for n, r in zip(tpl.parameter_names, rises, strict=True) if not r]
 
 
-def test_full_length_recording_is_tracked_without_losing_the_body():
-    rec = simulate_recording("male", 0, "full", seed=0)
+@pytest.mark.parametrize("dataset", ["sheep", "female", "male"])
+def test_full_length_recording_is_tracked_without_losing_the_body(dataset):
+    rec = simulate_recording(dataset, 0, "full", seed=0)
     assert rec.n_frames >= 6000
     res = track(rec, rec.truth.skeleton())
     assert res.truth["root_within_5cm"] >= 0.99

@@ -52,7 +52,7 @@ FITTED = {  # file -> the fit of its subject (make fit-real)
 # lost and re-initializations of every file
 PURITY_MISSED: dict[str, str] = {}  # every file meets the purity bar at seed 0
 LOSS_MEASURED = {
-    "01_01": (0.995, 6),
+    "01_01": (1.0, 2),
     "85_02": (1.0, 1),
     "85_12": (1.0, 0),
     HDM: (1.0, 0),

@@ -137,6 +137,21 @@ def test_ghosts_are_present_and_unlabeled(sheep_recording):
     assert 0.2 < ghosts < 1.5
 
 
+def _largest_body_step_deg(rec) -> float:
+    """Largest rotation of any body between two consecutive true poses, in degrees."""
+    q = rec.truth.quaternions
+    dot = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=2)), 0.0, 1.0)
+    return float(np.degrees(2 * np.arccos(dot)).max())
+
+
+@pytest.mark.parametrize("index", [0, 3])
+def test_the_sheep_never_jumps_between_frames(index):
+    # Version 3's sheep bent its trunk 20 degrees in one frame when a turn began (head
+    # markers moved 34 cm in 10 ms); people are at most about 5 degrees per frame.
+    rec = simulate_recording("sheep", index, "default", seed=0)
+    assert _largest_body_step_deg(rec) < 8.0
+
+
 def test_true_poses_respect_the_joint_limits(human_recordings):
     rec = human_recordings[1]
     tpl = rec.truth.skeleton().template

@@ -29,8 +29,27 @@ def _with_frames(rec, edit):
     return Recording.from_frames(frames, rec.rate, name=rec.name, meta=rec.meta, truth=truth)
 
 
-def test_ground_truth_male_is_labeled_and_followed(human_recordings):
-    rec = human_recordings[1]
+# Measured (simulator version 4, benchmark version 4): labeling accuracy where it misses 98%
+LABELING_MISSED = {
+    ("sheep", 0): "97.96%: the right femur starts hidden and is fitted with its knee 6 cm "
+    "off; the tibia's markers are put on with that pose and hold it, so r_femur_2 stays "
+    "4.9 cm from its cylinder and unlabeled for 387 frames",
+    ("female", 2): "97.97%",
+}
+
+
+def _gt_case(dataset, index):
+    missed = LABELING_MISSED.get((dataset, index))
+    if missed is None:
+        return pytest.param(dataset, index)
+    return pytest.param(dataset, index, marks=pytest.mark.xfail(strict=True, reason=missed))
+
+
+@pytest.mark.parametrize(
+    ("dataset", "index"), [_gt_case(d, i) for d in ("sheep", "female", "male") for i in range(4)]
+)
+def test_ground_truth_skeleton_labels_and_follows_every_default_recording(dataset, index):
+    rec = simulate_recording(dataset, index, "default", seed=0)
     res = track(rec, rec.truth.skeleton())
     assert res.truth["labeling_accuracy"] >= 0.98
     assert res.truth["root_within_5cm"] >= 0.99

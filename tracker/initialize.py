@@ -23,6 +23,8 @@ COARSE_ITERATIONS = 15
 FINE_ITERATIONS = 25
 N_REFINED = 3
 ROBUST_SCALE = 0.03  # m: points farther than this from every surface count less and less
+SHIFT = 0.08  # m: the best fit is tried this much lower and higher too,
+SHIFT_GAIN = 0.5  # and kept when that at least halves its cost
 PRIOR_WEIGHT = 1e-3  # pull of every joint towards rest, per rad^2
 
 
@@ -53,9 +55,13 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     A body seen in one frame is nearly as well explained facing the other way (muscle
     cylinders are round; only joint limits and the feet tell front from back), so the best
     fit turned about the vertical by half a turn competes too, unless a fit already faces
-    that way. ``guess`` is fitted as well: a body in an unusual pose (lying, upside down)
-    is not found from upright headings, and a held trunk is often right while a limb is
-    lost."""
+    that way. A body fitted a few centimetres too high or too low can settle with its
+    legs' points on the wrong side of their cylinders, so the best fit is also tried moved
+    down and up, and kept if that halves its cost (sheep default recording 3: 8 cm lower
+    found the true pose, cost 0.00034 -> 0.00007, root 7.8 -> 0.5 cm off; without the
+    halving rule, real files lost track more often). ``guess`` is fitted as well: a body in
+    an unusual pose (lying, upside down) is not found from upright headings, and a held
+    trunk is often right while a limb is lost."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
@@ -89,6 +95,14 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         (rigid_fit(2 * np.pi * k / N_HEADINGS) for k in range(N_HEADINGS)), key=lambda c: c[0]
     )
     out = sorted((free_fit(r, q) for _, r, q in rigid[:N_REFINED]), key=lambda c: c[0])
+    best = out[0]
+    for dz in (-SHIFT, SHIFT):
+        r, q = best[1].copy(), best[2].copy()
+        r[2] += dz
+        moved = free_fit(r, q)
+        if moved[0] < SHIFT_GAIN * best[0]:
+            out.append(moved)
+    out.sort(key=lambda c: c[0])
     turned = _heading(out[0][2][0]) + np.pi
     if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
         out.append(free_fit(*rigid_fit(turned)[1:]))

@@ -57,6 +57,7 @@ _REPERTOIRE = {
 }
 _STRIDE = {"walk": 1.0, "trot": 1.4}  # metres per gait cycle (sheep); humans use 1.4
 _MAX_YAW = np.radians(100.0)  # rad/s
+_BEND_LAG_S = 0.25  # how long the sheep's trunk takes to bend into a turn
 
 
 def _smooth_noise(rng, n: int, dims: int, sd: float, tau: float, dt: float) -> np.ndarray:
@@ -78,6 +79,12 @@ def _envelope(n: int, ramp: int) -> np.ndarray:
         env[:r] = s
         env[n - r :] = s[::-1]
     return env
+
+
+def _lag(x: np.ndarray, tau: float, dt: float) -> np.ndarray:
+    """First-order low-pass of a per-frame signal, starting at its first value."""
+    a = np.exp(-dt / tau)
+    return lfilter([1.0 - a], [1.0, -a], x, zi=[a * x[0]])[0]
 
 
 def _wrap(a):
@@ -199,7 +206,10 @@ def _quadruped_angles(speed, yaw_rate, env, dt):
         put(f"{side}_humerus", y=amp * np.sin(2 * np.pi * pf))
         put(f"{side}_radius", y=-moving * (25.0 + 15.0 * trot) * bf)
         put(f"{side}_metacarpus", y=moving * (45.0 + 25.0 * trot) * bf)
-    bend = np.clip(0.35 * np.degrees(yaw_rate), -20.0, 20.0)
+    # The trunk bends into a turn as the turn builds up: the planned yaw rate jumps when a
+    # behaviour starts, so the bend follows it through a first-order lag (0.25 s) and never
+    # steps by more than a degree per frame (a raw bend stepped 20 degrees in one frame).
+    bend = np.clip(0.35 * np.degrees(_lag(yaw_rate, _BEND_LAG_S, dt)), -20.0, 20.0)
     put("thorax", x=3.0 * moving * np.sin(4 * np.pi * phase), zz=bend)
     graze = env["graze"]
     put("neck", y=105.0 * graze - 10.0 * (1 - graze) * moving, zz=0.3 * bend)

@@ -24,7 +24,7 @@ from tracker.occlusion import camera_rig, dropout_mask, visibility
 from tracker.recording import GroundTruth, Recording, save_recording
 from tracker.template import Skeleton, load_template
 
-SIMULATOR_VERSION = 3
+SIMULATOR_VERSION = 4  # 4: the sheep's trunk bends into a turn smoothly
 MANUAL_VISIBLE_SHARE = 0.9  # the "manual" start: first frame with 0.5 s this well visible
 
 __all__ = [
