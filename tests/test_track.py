@@ -216,6 +216,20 @@ def test_start_fits_include_the_body_turned_half_way(human_recordings):
     assert turn.max() > np.pi / 2
 
 
+def test_a_start_fit_settled_too_high_is_found_again_lower():
+    # sheep recording 3's start: the fits from the headings sit 7.8 cm high with the hind
+    # legs' points on the wrong side of their cylinders; 8 cm lower finds the true pose
+    from tracker.initialize import fits
+    from tracker.model import SkeletonArrays
+    from tracker.track import TrackerSettings
+
+    rec = simulate_recording("sheep", 3, "default", seed=0)
+    t = rec.truth.manual_start_frame
+    arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
+    _, root, _ = fits(arr, rec.frame(t), TrackerSettings())[0]
+    assert np.linalg.norm(root - rec.truth.root[t]) < 0.02
+
+
 def test_a_restart_can_keep_the_pose_it_held(human_recordings):
     # the pose held so far competes with the fresh fits: given the true pose, the fit
     # starting from it is kept (it explains the cloud best) and stays near the truth

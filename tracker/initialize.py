@@ -95,7 +95,10 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         (rigid_fit(2 * np.pi * k / N_HEADINGS) for k in range(N_HEADINGS)), key=lambda c: c[0]
     )
     out = sorted((free_fit(r, q) for _, r, q in rigid[:N_REFINED]), key=lambda c: c[0])
-    best = out[0]
+    turned = _heading(out[0][2][0]) + np.pi
+    if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
+        out.append(free_fit(*rigid_fit(turned)[1:]))
+    best = min(out, key=lambda c: c[0])
     for dz in (-SHIFT, SHIFT):
         r, q = best[1].copy(), best[2].copy()
         r[2] += dz
@@ -103,9 +106,6 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         if moved[0] < SHIFT_GAIN * best[0]:
             out.append(moved)
     out.sort(key=lambda c: c[0])
-    turned = _heading(out[0][2][0]) + np.pi
-    if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
-        out.append(free_fit(*rigid_fit(turned)[1:]))
     if guess is not None:
         r, q = guess[0].copy(), guess[1].copy()
         fit(r, q, FINE_ITERATIONS, 0.0, 5 * ROBUST_SCALE)
