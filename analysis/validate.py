@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -33,6 +34,12 @@ def _config_key(config: dict) -> str:
 
 
 _WORKER_BENCHMARKS: dict = {}
+_BROKEN_POOL = (
+    "the validation workers died before answering. They are started fresh (multiprocessing "
+    "'spawn') and import the calling script again: a script that validates or analyzes must "
+    'keep its top-level code under `if __name__ == "__main__":`. The {done} evaluations '
+    "finished so far are kept in {path}"
+)
 
 
 def _evaluate(root: str, spec_dict: dict, config: dict, instance: str) -> tuple[float, dict]:
@@ -110,7 +117,12 @@ class Validator:
             }  # fmt: skip
             for fut in as_completed(futures):
                 key, ck, inst = futures[fut]
-                loss, _ = fut.result()
+                try:
+                    loss, _ = fut.result()
+                except BrokenProcessPool as exc:
+                    raise RuntimeError(
+                        _BROKEN_POOL.format(done=self.tracked, path=self.cache_path)
+                    ) from exc
                 self.known[(key, ck, inst)] = loss
                 cache.append({"benchmark": key, "config_key": ck, "instance": inst,
                               "loss": loss})  # fmt: skip

@@ -93,3 +93,31 @@ def test_one_figure_can_be_redone_from_the_results_folder(findings, study_root, 
     assert all(p.stat().st_size > 0 for p in paths)
     with pytest.raises(ValueError, match="unknown figure 'fig9'"):
         redo(study_root, "fig9")
+
+
+def test_a_script_without_a_main_guard_is_told_why_the_workers_died(tmp_path):
+    # the validation pool spawns fresh interpreters, which import the calling script again
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "from analysis.validate import Validator\n"
+        "from runner.study import RunSpec\n"
+        "spec = RunSpec(study='s', set_name='b', optimizer='random', seed_index=0, seed=0,\n"
+        "               budget=1.0, benchmark='branin')\n"
+        f"v = Validator({str(tmp_path / 'results')!r}, workers=1)\n"
+        "v.learn(spec, ['default'], [])\n"
+        "v.need(spec, {'x1': 0.0, 'x2': 1.0})\n"
+        "v.run(progress=False)\n"
+    )
+    (tmp_path / "results").mkdir()
+    repo = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, str(script)], cwd=repo, capture_output=True, text=True, timeout=300,
+        env={"PYTHONPATH": str(repo), "PATH": "/usr/bin:/bin"},
+    )  # fmt: skip
+    assert done.returncode != 0
+    assert 'if __name__ == "__main__":' in done.stderr
+    assert "validation.jsonl" in done.stderr
