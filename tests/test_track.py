@@ -34,7 +34,8 @@ LABELING_MISSED = {
     ("sheep", 0): "97.96%: the right femur starts hidden and is fitted with its knee 6 cm "
     "off; the tibia's markers are put on with that pose and hold it, so r_femur_2 stays "
     "4.9 cm from its cylinder and unlabeled for 387 frames",
-    ("female", 2): "97.97%",
+    ("female", 2): "97.97%: r_foot_1 is unlabeled from frame 59 to 657 (501 frames) and "
+    "r_shank_2 for 133 frames from the start, the right ankle held 1.4 to 4.4 cm off",
 }
 
 
