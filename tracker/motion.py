@@ -207,8 +207,8 @@ def _quadruped_angles(speed, yaw_rate, env, dt):
         put(f"{side}_radius", y=-moving * (25.0 + 15.0 * trot) * bf)
         put(f"{side}_metacarpus", y=moving * (45.0 + 25.0 * trot) * bf)
     # The trunk bends into a turn as the turn builds up: the planned yaw rate jumps when a
-    # behaviour starts, so the bend follows it through a first-order lag (0.25 s) and never
-    # steps by more than a degree per frame (a raw bend stepped 20 degrees in one frame).
+    # behaviour starts, so the bend follows it through a first-order lag (0.25 s) and steps
+    # at most 1.6 degrees per frame at 100 Hz (a raw bend stepped 20 degrees in one frame).
     bend = np.clip(0.35 * np.degrees(_lag(yaw_rate, _BEND_LAG_S, dt)), -20.0, 20.0)
     put("thorax", x=3.0 * moving * np.sin(4 * np.pi * phase), zz=bend)
     graze = env["graze"]
