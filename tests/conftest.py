@@ -1,5 +1,6 @@
 """Shared fixtures: real-data location and small synthetic recordings (built once)."""
 
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -14,16 +15,25 @@ def real_data() -> Path:
     return REAL_DATA
 
 
-@pytest.fixture(scope="session")
-def sheep_recording():
-    """One default-profile sheep recording (about 20 s at 100 Hz)."""
+@cache
+def _default(dataset: str, index: int):
     from tracker.simulate import simulate_recording
 
-    return simulate_recording("sheep", 0, "default", seed=0)
+    return simulate_recording(dataset, index, "default", seed=0)
+
+
+@pytest.fixture(scope="session")
+def default_recording():
+    """``default_recording(dataset, index)``: a default-profile recording of seed 0 (about
+    20 s at 100 Hz), simulated once per session; tests must not modify it."""
+    return _default
+
+
+@pytest.fixture(scope="session")
+def sheep_recording():
+    return _default("sheep", 0)
 
 
 @pytest.fixture(scope="session")
 def human_recordings():
-    from tracker.simulate import simulate_recording
-
-    return [simulate_recording(ds, 0, "default", seed=0) for ds in ("female", "male")]
+    return [_default(ds, 0) for ds in ("female", "male")]

@@ -145,11 +145,10 @@ def _largest_body_step_deg(rec) -> float:
 
 
 @pytest.mark.parametrize("index", [0, 3])
-def test_the_sheep_never_jumps_between_frames(index):
+def test_the_sheep_never_jumps_between_frames(default_recording, index):
     # Version 3's sheep bent its trunk 20 degrees in one frame when a turn began (head
     # markers moved 34 cm in 10 ms); people are at most about 5 degrees per frame.
-    rec = simulate_recording("sheep", index, "default", seed=0)
-    assert _largest_body_step_deg(rec) < 8.0
+    assert _largest_body_step_deg(default_recording("sheep", index)) < 8.0
 
 
 def test_true_poses_respect_the_joint_limits(human_recordings):

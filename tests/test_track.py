@@ -49,8 +49,10 @@ def _gt_case(dataset, index):
 @pytest.mark.parametrize(
     ("dataset", "index"), [_gt_case(d, i) for d in ("sheep", "female", "male") for i in range(4)]
 )
-def test_ground_truth_skeleton_labels_and_follows_every_default_recording(dataset, index):
-    rec = simulate_recording(dataset, index, "default", seed=0)
+def test_ground_truth_skeleton_labels_and_follows_every_default_recording(
+    default_recording, dataset, index
+):
+    rec = default_recording(dataset, index)
     res = track(rec, rec.truth.skeleton())
     assert res.truth["labeling_accuracy"] >= 0.98
     assert res.truth["root_within_5cm"] >= 0.99
@@ -217,14 +219,14 @@ def test_start_fits_include_the_body_turned_half_way(human_recordings):
     assert turn.max() > np.pi / 2
 
 
-def test_a_start_fit_settled_too_high_is_found_again_lower():
+def test_a_start_fit_settled_too_high_is_found_again_lower(default_recording):
     # sheep recording 3's start: the fits from the headings sit 7.8 cm high with the hind
     # legs' points on the wrong side of their cylinders; 8 cm lower finds the true pose
     from tracker.initialize import fits
     from tracker.model import SkeletonArrays
     from tracker.track import TrackerSettings
 
-    rec = simulate_recording("sheep", 3, "default", seed=0)
+    rec = default_recording("sheep", 3)
     t = rec.truth.manual_start_frame
     arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
     _, root, _ = fits(arr, rec.frame(t), TrackerSettings())[0]
