@@ -105,7 +105,6 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         moved = free_fit(r, q)
         if moved[0] < SHIFT_GAIN * best[0]:
             out.append(moved)
-    out.sort(key=lambda c: c[0])
     if guess is not None:
         r, q = guess[0].copy(), guess[1].copy()
         fit(r, q, FINE_ITERATIONS, 0.0, 5 * ROBUST_SCALE)
