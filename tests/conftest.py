@@ -1,5 +1,9 @@
-"""Shared fixtures: real-data location and small synthetic recordings (built once)."""
+"""Shared fixtures: real-data location and small synthetic recordings (built once); and a
+map over both cores for the few slow checks."""
 
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
 from functools import cache
 from pathlib import Path
 
@@ -37,3 +41,27 @@ def sheep_recording():
 @pytest.fixture(scope="session")
 def human_recordings():
     return [_default(ds, 0) for ds in ("female", "male")]
+
+
+ONE_THREAD = {v: "1" for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+
+
+def map_on_both_cores(fn, items, env: dict[str, str] | None = None) -> list:
+    """``[fn(x) for x in items]`` in two spawned worker processes, in items' order: the
+    slowest checks use both cores of the 2-core machine, so the suite stays within its
+    10 minutes. ``env`` is set for the workers only (SMAC's trace depends on
+    PYTHONHASHSEED, read when an interpreter starts). Each worker keeps to one BLAS
+    thread, so two workers do not fight over the two cores."""
+    env = {**ONE_THREAD, **(env or {})}
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(2, mp_context=ctx) as pool:
+            return list(pool.map(fn, items, chunksize=max(1, len(items) // 8)))
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v

@@ -1,13 +1,20 @@
 """The Eq. 4 loss is informative: the true skeleton scores well, wrong skeletons badly."""
 
+from functools import partial
+
 import numpy as np
 import pytest
 
+from tests.conftest import map_on_both_cores
 from tracker.simulate import simulate_recording
 from tracker.template import load_template
 from tracker.track import track
 
 N_RANDOM = 100  # README reports the same check with 500
+
+
+def _loss(rec, parameters):
+    return track(rec, rec.truth.skeleton().template.skeleton(parameters)).loss
 
 
 @pytest.fixture(scope="module")
@@ -22,9 +29,8 @@ def test_ground_truth_beats_skeletons_drawn_from_the_papers_box(small, dataset):
     truth = track(rec, rec.truth.skeleton()).loss
     rng = np.random.default_rng(0)
     b0 = tpl.default_parameters()
-    losses = [
-        track(rec, tpl.skeleton(b0 * rng.uniform(0.5, 2.0, b0.size))).loss for _ in range(N_RANDOM)
-    ]
+    drawn = [b0 * rng.uniform(0.5, 2.0, b0.size) for _ in range(N_RANDOM)]
+    losses = map_on_both_cores(partial(_loss, rec), drawn)
     assert sum(loss < truth for loss in losses) <= 1  # best 2% of 100
 
 

@@ -1,6 +1,7 @@
 """Optimizer plugins: validated ask/tell, the registry, seeds, and real optimization."""
 
 import textwrap
+from functools import partial
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ from benchmarks import Branin, Hartmann6
 from optimizers import OptimizerError, available, get_optimizer, register
 from optimizers.loop import optimize
 from optimizers.random_search import RandomSearch
+from tests.conftest import map_on_both_cores
 
 SEEDS = (0, 1, 2, 3, 4)
 
@@ -24,26 +26,18 @@ def test_builtins_are_registered():
     assert builtin <= set(available())
 
 
-def _bests(name, bench, budget):
-    """Best loss per seed. SMAC's trace depends on the interpreter's hash seed, so it runs in
-    a child with PYTHONHASHSEED=0, as the study runner runs it."""
-    if not name.startswith("smac"):
-        return [_best(name, bench, budget, s) for s in SEEDS]
-    import json
-    import os
-    import subprocess
-    import sys
+def _best_of(bench, budget, name_seed):
+    name, seed = name_seed
+    return _best(name, bench, budget, seed)
 
-    code = (
-        "import json, benchmarks, tests.test_optimizers as t;"
-        f"b = benchmarks.{type(bench).__name__}();"
-        f"print(json.dumps([t._best({name!r}, b, {budget}, s) for s in t.SEEDS]))"
-    )
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env = {**os.environ, "PYTHONHASHSEED": "0", "PYTHONPATH": root}
-    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=root, capture_output=True,
-                         text=True, check=True)  # fmt: skip
-    return json.loads(out.stdout.strip().splitlines()[-1])
+
+def _bests(names, bench, budget):
+    """Best loss per optimizer and seed, ``{name: [best per seed]}``. The runs go to two
+    worker processes with PYTHONHASHSEED=0, as the study runner runs them: SMAC's trace
+    depends on the interpreter's hash seed."""
+    jobs = [(n, s) for n in names for s in SEEDS]
+    out = map_on_both_cores(partial(_best_of, bench, budget), jobs, {"PYTHONHASHSEED": "0"})
+    return {n: [b for (m, _), b in zip(jobs, out, strict=True) if m == n] for n in names}
 
 
 @pytest.mark.parametrize(
@@ -63,8 +57,8 @@ def _bests(name, bench, budget):
     ],
 )
 def test_optimizer_beats_random_search_at_equal_budget(name, bench, budget):
-    ours = np.median(_bests(name, bench, budget))
-    rand = np.median(_bests("random", bench, budget))
+    bests = _bests([name, "random"], bench, budget)
+    ours, rand = np.median(bests[name]), np.median(bests["random"])
     gap = bench.optimum - rand  # how far random search stays from the optimum
     assert ours < rand + 0.1 * gap  # closes at least a tenth of random search's gap
 
