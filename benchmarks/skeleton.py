@@ -37,8 +37,9 @@ class SkeletonBenchmark(Benchmark):
     # 2: the tracker restarts when it holds too few observations (issue 6); 3: gated
     # assignment, the half-turned fit and (at restarts) the held pose among the start fits;
     # 4: simulator version 4 (the sheep bends into turns smoothly) and the best start fit
-    # tried moved down and up
-    version = "4"
+    # tried moved down and up; 5: a marker moves to the bone across its nearer joint when
+    # it keeps still in that bone's frame (tracker.kernels.moves_with_neighbour)
+    version = "5"
 
     def __init__(
         self,

@@ -43,10 +43,8 @@ def test_sheep_manual_guess_scores_clearly_worse_than_ground_truth(sheep_recordi
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured with simulator version 4 and benchmark version 4: 21 of 24 rise; the "
-    "lengths of head, metacarpus and femur do not. Coverage (COV) dominates the change: "
-    "on recording 0 the ground truth leaves 10.7% of segment-frames uncovered (the "
-    "one-marker segments), a femur at 0.6 times only 0.5%",
+    reason="measured with simulator version 4 and benchmark version 5: 23 of 24 rise "
+    "(version 4: 21); the metacarpus length does not",
 )
 def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_every_one(small):
     """Each of the sheep's 24 parameters scaled by 0.6 and 1.6 alone, loss averaged over the

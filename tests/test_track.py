@@ -29,13 +29,11 @@ def _with_frames(rec, edit):
     return Recording.from_frames(frames, rec.rate, name=rec.name, meta=rec.meta, truth=truth)
 
 
-# Measured (simulator version 4, benchmark version 4): labeling accuracy where it misses 98%
+# Measured (simulator version 4, benchmark version 5): labeling accuracy where it misses 98%
 LABELING_MISSED = {
     ("sheep", 0): "97.96%: the right femur starts hidden and is fitted with its knee 6 cm "
     "off; the tibia's markers are put on with that pose and hold it, so r_femur_2 stays "
     "4.9 cm from its cylinder and unlabeled for 387 frames",
-    ("female", 2): "97.97%: r_foot_1 is unlabeled from frame 59 to 657 (501 frames) and "
-    "r_shank_2 for 133 frames from the start, the right ankle held 1.4 to 4.4 cm off",
 }
 
 
@@ -202,6 +200,43 @@ def test_a_lost_marker_does_not_displace_a_pair_within_the_gate():
     d2 = np.minimum(((obs[:, None] - pred[None]) ** 2).sum(axis=2), 1.0)
     rows, cols = _gated_pairs(d2, 0.05)
     assert rows.tolist() == [0] and cols.tolist() == [1]
+
+
+def _hock_marker(moves_with_metatarsus, frames=300):
+    """A marker put on the tibia just below the hock while the hock flexes back and forth;
+    returns the frame it moves to the metatarsus, or None."""
+    from tracker.kernels import _local, moves_with_neighbour, quat_to_matrix
+
+    parent, body = np.array([-1, 0]), np.array([0, 1])
+    widths = np.array([0.05, 0.025])
+    hock = np.array([0.0, 0.0, 0.25])
+    start, end = np.array([[0.0, 0.0, 0.5], hock]), np.zeros((2, 3))
+    rot = np.stack([np.eye(3), np.eye(3)])
+    on_metatarsus = np.array([0.027, 0.0, -0.043])
+    nb, nb_off, rig = np.full(1, -1), np.zeros((1, 3)), np.zeros((1, 3))
+    off, local = None, np.empty(3)
+    for t in range(frames):
+        half = 0.25 * np.sin(2 * np.pi * t / 100)  # +-29 degrees of flexion at 1 Hz
+        quat_to_matrix(np.array([np.cos(half), 0.0, np.sin(half), 0.0]), rot[1])
+        end[0], end[1] = hock, hock + rot[1] @ np.array([0.0, 0.0, -0.15])
+        z = hock + (rot[1] if moves_with_metatarsus else rot[0]) @ on_metatarsus
+        _local(z, start[0], rot[0], local)
+        off = local.copy() if off is None else off
+        if moves_with_neighbour(0, z, local, 0, parent, body, start, end, rot, widths,
+                                off[None], nb, nb_off, rig, 0.05, 0.25, 50, 0.025):  # fmt: skip
+            assert nb[0] == 1
+            return t
+        off += 0.05 * (local - off)
+    return None
+
+
+def test_a_marker_moving_with_the_bone_across_the_joint_moves_to_it():
+    # near the hock both cylinders fit the point alike; only the metatarsus keeps it still
+    assert _hock_marker(moves_with_metatarsus=True) is not None
+
+
+def test_a_marker_still_in_its_own_bones_frame_stays():
+    assert _hock_marker(moves_with_metatarsus=False) is None
 
 
 def test_start_fits_include_the_body_turned_half_way(human_recordings):

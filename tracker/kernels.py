@@ -806,11 +806,59 @@ def _free_slot(mk_state, mk_last, t, recycle_after):
 
 
 @njit(cache=True)
+def moves_with_neighbour(k, z, local, s, parent, body, start, end, rot, widths, mk_off, mk_nb,
+                  mk_nb_off, mk_rig, rate, rigid_ratio, rigid_frames, tolerance):  # fmt: skip
+    """Whether marker k (on segment s, seen at z, ``local`` in s's frame) should move to
+    the neighbouring segment across the joint nearest to it: a marker belongs to the bone
+    it moves with (Schubert et al. 2015). Near a joint both bones' cylinders fit it alike,
+    but only in its own bone's frame does it stay put as the joint turns. Tracks, per
+    marker, the mean squared change of its position in both frames (mk_rig)."""
+    nb = mk_nb[k]
+    if nb < 0:  # the bone across the nearer joint that turns against s
+        q = np.empty(3)
+        best = 1e300
+        for c in range(parent.shape[0]):
+            if (c == parent[s] or parent[c] == s) and body[c] != body[s]:
+                e = abs(closest_on_bone(z, start[c], end[c], q) - widths[c])
+                if e < best:
+                    best, nb = e, c
+        if nb < 0:
+            return False
+        mk_nb[k] = nb
+        _local(z, start[nb], rot[body[nb]], mk_nb_off[k])
+        mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = 0.0
+        return False
+    there = np.empty(3)
+    _local(z, start[nb], rot[body[nb]], there)
+    own = 0.0
+    other = 0.0
+    for x in range(3):
+        own += (local[x] - mk_off[k, x]) ** 2
+        other += (there[x] - mk_nb_off[k, x]) ** 2
+        mk_nb_off[k, x] += rate * (there[x] - mk_nb_off[k, x])
+    w = 1.0 / rigid_frames
+    mk_rig[k, 0] += w * (own - mk_rig[k, 0])
+    mk_rig[k, 1] += w * (other - mk_rig[k, 1])
+    mk_rig[k, 2] += 1.0
+    if not (
+        mk_rig[k, 2] >= rigid_frames
+        and mk_rig[k, 0] > RIGID_FLOOR**2
+        and mk_rig[k, 1] < rigid_ratio * mk_rig[k, 0]
+    ):
+        return False
+    q = np.empty(3)  # and it lies on that bone's cylinder as well
+    return abs(closest_on_bone(z, start[nb], end[nb], q) - widths[nb]) < tolerance
+
+
+RIGID_FLOOR = 0.005  # m rms: a marker that moves less in its own bone's frame stays
+
+
+@njit(cache=True)
 def update_markers(
     t, obs, pair_obs, pair_mk, body, bones, widths, start, end, rot, mk_seg, mk_off, mk_state,
     mk_hits, mk_last, mk_alt, mk_alt_n, mk_id, mk_anchor, n_ids, offset_rate, skin_pull,
     confirm_hits, switch_margin, switch_frames, surface_tolerance, clearance, recycle_after,
-    max_slide, seg_markers, pred,
+    max_slide, seg_markers, pred, parent, mk_nb, mk_nb_off, mk_rig, rigid_ratio, rigid_frames,
 ):  # fmt: skip
     """After the solve of frame t: offsets follow the skin, a marker moves to another
     segment when that one keeps fitting it better (Schubert et al. 2015), markers never
@@ -822,6 +870,34 @@ def update_markers(
         s = mk_seg[k]
         z = obs[i]
         _local(z, start[s], rot[body[s]], local)
+        if mk_state[k] == CONFIRMED:
+            if moves_with_neighbour(
+                k,
+                z,
+                local,
+                s,
+                parent,
+                body,
+                start,
+                end,
+                rot,
+                widths,
+                mk_off,
+                mk_nb,
+                mk_nb_off,
+                mk_rig,
+                offset_rate,
+                rigid_ratio,
+                rigid_frames,
+                surface_tolerance,
+            ):
+                s = mk_seg[k] = mk_nb[k]
+                mk_nb[k] = -1
+                for x in range(3):
+                    mk_off[k, x] = mk_nb_off[k, x]
+                    mk_anchor[k, x] = mk_nb_off[k, x]
+                    local[x] = mk_nb_off[k, x]
+                mk_alt_n[k] = 0
         rate = offset_rate if mk_state[k] == CONFIRMED else 0.5
         for x in range(3):
             local[x] = mk_off[k, x] + rate * (local[x] - mk_off[k, x])
@@ -849,6 +925,7 @@ def update_markers(
                 mk_alt_n[k] = 1
             if mk_alt_n[k] >= switch_frames:
                 mk_seg[k] = best
+                mk_nb[k] = -1
                 _local(z, start[best], rot[body[best]], mk_off[k])
                 mk_anchor[k] = mk_off[k]
                 mk_alt_n[k] = 0
@@ -914,6 +991,7 @@ def update_markers(
             pred[slot, x] = z[x]
         mk_alt[slot] = -1
         mk_alt_n[slot] = 0
+        mk_nb[slot] = -1
         mk_id[slot] = n_ids
         n_ids += 1
         made[i] = True
@@ -1038,6 +1116,7 @@ def finish_frame(
         mk.off, mk.state, mk.hits, mk.last, mk.alt, mk.alt_n, mk.ids, mk.anchor, state[1],
         cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin, cfg.switch_frames,
         cfg.surface_tolerance, cfg.clearance, cfg.recycle, cfg.max_slide, sk.markers, pred,
+        sk.parent, mk.nb, mk.nb_off, mk.rig, cfg.rigid_ratio, cfg.rigid_frames,
     )  # fmt: skip
 
     labeled = 0

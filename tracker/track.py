@@ -69,6 +69,8 @@ class TrackerSettings:
     attach_memory: float = 1.0  # s a segment stays covered after its marker was seen
     switch_margin: float = 0.01  # m a segment must fit better by, to take a marker
     switch_frames: int = 50  # frames it must keep fitting better
+    rigid_ratio: float = 0.25  # a marker moves to the bone across its nearer joint when
+    rigid_frames: int = 50  # it moves this much less in that bone's frame, over this long
     cy_cap: float = 0.1  # m, CY terms are capped at cy_cap^2 (a far ghost is one miss)
     extra_markers: int = 20  # marker slots beyond the template's marker count
     refit_every: int = 10  # frames between pulls of limbs towards unlabeled points
@@ -221,12 +223,14 @@ def _associate(d2, in_use, mk, t, cfg):
     return pair_obs.astype(np.int64), pair_mk.astype(np.int64)
 
 
-MarkerState = namedtuple("MarkerState", "seg off state hits last alt alt_n ids anchor")
+MarkerState = namedtuple(
+    "MarkerState", "seg off state hits last alt alt_n ids anchor nb nb_off rig"
+)
 KernelSettings = namedtuple(
     "KernelSettings",
     "gate n_iter damping huber limit_weight offset_rate skin_pull surface_tolerance clearance "
     "confirm_hits switch_margin switch_frames cy_cap refit_every refit_iterations cloud_weight "
-    "memory recycle min_pairs refit_reach max_slide",
+    "memory recycle min_pairs refit_reach max_slide rigid_ratio rigid_frames",
 )
 
 
@@ -268,6 +272,9 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
         alt_n=np.zeros(cap, dtype=np.int64),
         ids=np.arange(cap, dtype=np.int64),  # slot -> public marker id
         anchor=np.zeros((cap, 3)),  # offset when the marker was put on
+        nb=np.full(cap, -1, dtype=np.int64),  # the bone across the nearer joint
+        nb_off=np.zeros((cap, 3)),  # the marker's position in that bone's frame
+        rig=np.zeros((cap, 3)),  # mean squared change in both frames, frames counted
     )
     mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t
     mk.anchor[:k] = off0[:k]
