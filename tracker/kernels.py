@@ -805,9 +805,14 @@ def _free_slot(mk_state, mk_last, t, recycle_after):
     return best
 
 
+RIGID_FLOOR = 0.005  # m rms: a marker that moves less in its own bone's frame stays
+
+
 @njit(cache=True)
-def moves_with_neighbour(k, z, local, s, parent, body, start, end, rot, widths, mk_off, mk_nb,
-                  mk_nb_off, mk_rig, rate, rigid_ratio, rigid_frames, tolerance):  # fmt: skip
+def moves_with_neighbour(
+    k, z, local, s, parent, body, start, end, rot, widths, mk_off, mk_nb, mk_nb_off, mk_rig,
+    rate, rigid_ratio, rigid_frames, tolerance,
+):  # fmt: skip
     """Whether marker k (on segment s, seen at z, ``local`` in s's frame) should move to
     the neighbouring segment across the joint nearest to it: a marker belongs to the bone
     it moves with (Schubert et al. 2015). Near a joint both bones' cylinders fit it alike,
@@ -850,9 +855,6 @@ def moves_with_neighbour(k, z, local, s, parent, body, start, end, rot, widths, 
     return abs(closest_on_bone(z, start[nb], end[nb], q) - widths[nb]) < tolerance
 
 
-RIGID_FLOOR = 0.005  # m rms: a marker that moves less in its own bone's frame stays
-
-
 @njit(cache=True)
 def update_markers(
     t, obs, pair_obs, pair_mk, body, bones, widths, start, end, rot, mk_seg, mk_off, mk_state,
@@ -861,7 +863,8 @@ def update_markers(
     max_slide, seg_markers, pred, parent, mk_nb, mk_nb_off, mk_rig, rigid_ratio, rigid_frames,
 ):  # fmt: skip
     """After the solve of frame t: offsets follow the skin, a marker moves to another
-    segment when that one keeps fitting it better (Schubert et al. 2015), markers never
+    segment when that one keeps fitting it better or to the bone across its nearer joint
+    when it moves with that one (Schubert et al. 2015), markers never
     confirmed are dropped, and points that lie on a cylinder surface, clear of every
     labeled point, become new (tentative) markers. Returns the next free marker id."""
     local = np.empty(3)
@@ -872,25 +875,9 @@ def update_markers(
         _local(z, start[s], rot[body[s]], local)
         if mk_state[k] == CONFIRMED:
             if moves_with_neighbour(
-                k,
-                z,
-                local,
-                s,
-                parent,
-                body,
-                start,
-                end,
-                rot,
-                widths,
-                mk_off,
-                mk_nb,
-                mk_nb_off,
-                mk_rig,
-                offset_rate,
-                rigid_ratio,
-                rigid_frames,
-                surface_tolerance,
-            ):
+                k, z, local, s, parent, body, start, end, rot, widths, mk_off, mk_nb,
+                mk_nb_off, mk_rig, offset_rate, rigid_ratio, rigid_frames, surface_tolerance,
+            ):  # fmt: skip
                 s = mk_seg[k] = mk_nb[k]
                 mk_nb[k] = -1
                 for x in range(3):
