@@ -1,7 +1,7 @@
 """One run: ask, evaluate, tell until the budget (in cost units, frames for the skeleton
 benchmark) is spent, appending every evaluation to ``trace.jsonl``.
 
-A run always executes in its own interpreter (``python -m runner.execute ROOT SPEC``),
+A run always executes in its own interpreter (``python -m runner ROOT SPEC``),
 started by the scheduler with ``PYTHONHASHSEED=0`` and one thread per numeric library, so
 that SMAC (whose trace depends on the hash seed) is reproducible, and a run that segfaults
 or is killed fails alone. Resuming replays the trace through ``ask``/``tell``: every replayed
@@ -258,7 +258,7 @@ def _summary(records, spec) -> dict:
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 2:
-        print("usage: python -m runner.execute RESULTS_ROOT SPEC_JSON", file=sys.stderr)
+        print("usage: python -m runner RESULTS_ROOT SPEC_JSON", file=sys.stderr)
         return 2
     spec = RunSpec.from_dict(json.loads(argv[1]))
     result = execute_run(spec, argv[0])

@@ -76,7 +76,7 @@ def run_in_child(root: str, spec_dict: dict) -> dict:
     before = _read_result(folder)
     with open(folder / "log.txt", "ab") as log:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "runner.execute", str(root), json.dumps(spec_dict)],
+            [sys.executable, "-m", "runner", str(root), json.dumps(spec_dict)],
             stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(PROJECT_ROOT),
         )  # fmt: skip
         with _LOCK:

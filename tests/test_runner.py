@@ -92,7 +92,7 @@ def test_a_run_killed_with_sigkill_resumes_to_the_uninterrupted_trace(tmp_path):
     run_study(study, whole, progress=False)
     killed = tmp_path / "killed"
     env = {**os.environ, **CHILD_ENV, "PYTHONPATH": str(PROJECT_ROOT)}
-    proc = subprocess.Popen([sys.executable, "-m", "runner.execute", str(killed),
+    proc = subprocess.Popen([sys.executable, "-m", "runner", str(killed),
                              json.dumps(spec.as_dict())], env=env, cwd=PROJECT_ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     trace = killed / spec.path / "trace.jsonl"
