@@ -255,7 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_track)
 
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
-    p.add_argument("what", choices=["kinematics", "simulate", "tracker", "loss", "optimizers"])
+    p.add_argument(
+        "what", choices=["kinematics", "simulate", "tracker", "loss", "labeling", "optimizers"]
+    )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=_bench)
 

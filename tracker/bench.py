@@ -1,8 +1,9 @@
-"""Speed benchmarks of the tracker stage (``bonebench bench ...``, ``make bench``).
+"""Benchmarks of the tracker stage (``bonebench bench ...``, ``make bench``): its speed, and
+figures too slow for the tests (is the loss informative; labeling over many recordings).
 
 Figures, not assertions: machines here are shared and noisy, so README reports what these
-print and tests never time anything. Each benchmark warms up (numba compiles on first
-call) and reports the median of several repeats on one core.
+print and tests never time anything. Each speed benchmark warms up (numba compiles on
+first call) and reports the median of several repeats on one core.
 """
 
 from __future__ import annotations
@@ -139,7 +140,61 @@ def bench_loss(n_random: int = 500) -> dict:
     return {**out, **_machine()}
 
 
+def _labeling_row(job: tuple[str, int, int]) -> dict:
+    from tracker.simulate import simulate_recording
+    from tracker.track import track
+
+    ds, index, seed = job
+    rec = simulate_recording(ds, index, "default", seed)
+    res = track(rec, rec.truth.skeleton())
+    return {
+        "accuracy": res.truth["labeling_accuracy"],
+        "root_within_5cm": res.truth["root_within_5cm"],
+        "restarts": res.reinitializations,
+    }
+
+
+def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float = 0.99) -> dict:
+    """How well the ground-truth skeleton tracks the default recordings (manual start,
+    default artifacts) of several simulation seeds, against issue 3's bars (labeling
+    accuracy, root within 5 cm), not only seed 0's twelve that the tests check: tracker
+    changes move single misses from one recording to another, so judge them on many.
+    Runs on every core; the figures do not depend on it."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    bodies = ("sheep", "female", "male")
+    jobs = [(ds, i, s) for ds in bodies for s in seeds for i in range(4)]
+    spawn = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(os.cpu_count(), mp_context=spawn) as ex:
+        rows = dict(zip(jobs, ex.map(_labeling_row, jobs), strict=True))
+    out = {
+        "benchmark": "labeling",
+        "profile": "default",
+        "seeds": list(seeds),
+        "bars": {"accuracy": accuracy_bar, "root_within_5cm": root_bar},
+    }
+    for ds in bodies:
+        mine = {(i, s): r for (d, i, s), r in rows.items() if d == ds}
+        acc = np.array([r["accuracy"] for r in mine.values()])
+        out[f"{ds}_accuracy_mean"] = round(float(acc.mean()), 4)
+        out[f"{ds}_accuracy_min"] = round(float(acc.min()), 4)
+        out[f"{ds}_root_within_5cm_min"] = round(
+            min(r["root_within_5cm"] for r in mine.values()), 4
+        )
+        out[f"{ds}_restarts"] = sum(r["restarts"] for r in mine.values())
+        out[f"{ds}_misses"] = [
+            f"seed {s} recording {i}: accuracy {r['accuracy']:.4f}, root {r['root_within_5cm']:.4f}"
+            for (i, s), r in sorted(mine.items(), key=lambda kv: (kv[0][1], kv[0][0]))
+            if r["accuracy"] < accuracy_bar or r["root_within_5cm"] < root_bar
+        ]
+    out["recordings"] = len(jobs)
+    out["recordings_missing_a_bar"] = sum(len(out[f"{ds}_misses"]) for ds in bodies)
+    return {**out, **_machine()}
+
+
 BENCHMARKS = {
+    "labeling": bench_labeling,
     "loss": bench_loss,
     "kinematics": bench_kinematics,
     "simulate": bench_simulate,
