@@ -28,8 +28,11 @@ JOINT_CHANNELS = ("Zrotation", "Xrotation", "Yrotation")
 
 def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[int, int]:
     """Segment index of every marker id that labels an observation: the segment whose
-    cylinder surface is closest to the id's observations most often, in the tracked pose
-    of each frame."""
+    cylinder side is closest to the id's observations most often, in the tracked pose of
+    each frame (:func:`tracker.kernels.nearest_side`; by the capsule distance the tracker
+    uses, markers near a joint were named for the bone across it: on the default
+    recordings, 77% to 86% of the sheep's labeled observations were named right, 85% to
+    92% by the side; README, "Labeled output")."""
     from tracker import kernels
     from tracker.model import SkeletonArrays
 
@@ -46,7 +49,7 @@ def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[in
         kernels.forward_kinematics(result.root[t], result.quaternions[t], arr.parent, arr.body,
                                    arr.bones, rot, start, end)  # fmt: skip
         for k in here:
-            seg, _ = kernels.best_surface(recording.points[lo + k], start, end, arr.widths)
+            seg = kernels.nearest_side(recording.points[lo + k], start, end, arr.widths)
             votes.setdefault(int(ids[lo + k]), np.zeros(ns, dtype=np.int64))[seg] += 1
     return {i: int(v.argmax()) for i, v in sorted(votes.items())}
 

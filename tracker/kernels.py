@@ -592,6 +592,28 @@ def best_surface(z, start, end, widths):
 
 
 @njit(cache=True)
+def nearest_side(z, start, end, widths):
+    """Segment whose cylinder lies closest to z, the cylinder cut off at the bone's ends:
+    past an end, the distance is to the rim. A point just below a knee lies on the
+    shank's side and on the thigh's capsule cap alike; only the side tells them apart."""
+    best = 1e300
+    best_s = -1
+    for s in range(start.shape[0]):
+        abx, aby, abz = end[s, 0] - start[s, 0], end[s, 1] - start[s, 1], end[s, 2] - start[s, 2]
+        px, py, pz = z[0] - start[s, 0], z[1] - start[s, 1], z[2] - start[s, 2]
+        den = abx * abx + aby * aby + abz * abz
+        u = (px * abx + py * aby + pz * abz) / den if den > 0.0 else 0.0
+        dx, dy, dz = px - u * abx, py - u * aby, pz - u * abz
+        radial = np.sqrt(dx * dx + dy * dy + dz * dz) - widths[s]
+        over = -u if u < 0.0 else (u - 1.0 if u > 1.0 else 0.0)
+        e = np.sqrt(over * over * den + radial * radial)
+        if e < best:
+            best = e
+            best_s = s
+    return best_s
+
+
+@njit(cache=True)
 def cloud_normal_equations(
     obs, use, root, start, end, rot, widths, body, body_seg, anc, scale, weight, h, g, accumulate
 ):  # fmt: skip
