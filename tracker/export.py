@@ -32,7 +32,7 @@ def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[in
     each frame (:func:`tracker.kernels.nearest_side`; by the capsule distance the tracker
     uses, markers near a joint were named for the bone across it: on the default
     recordings, 77% to 86% of the sheep's labeled observations were named right, 85% to
-    92% by the side; README, "Labeled output")."""
+    92% by the side; README, "Commands", on `--out labeled.c3d`)."""
     from tracker import kernels
     from tracker.model import SkeletonArrays
 
