@@ -141,16 +141,25 @@ def bench_loss(n_random: int = 500) -> dict:
 
 
 def _labeling_row(job: tuple[str, int, int]) -> dict:
+    from tracker.export import marker_segments
     from tracker.simulate import simulate_recording
     from tracker.track import track
 
     ds, index, seed = job
     rec = simulate_recording(ds, index, "default", seed)
-    res = track(rec, rec.truth.skeleton())
+    skeleton = rec.truth.skeleton()
+    res = track(rec, skeleton)
+    # the labeled output's names: is a marker named for the segment it is on?
+    segment = marker_segments(rec, res, skeleton)
+    first = rec.offsets[res.start_frame]
+    ids, labels = res.identities[first:], rec.truth.labels[first:]
+    on_marker = (ids >= 0) & (labels >= 0)
+    named = np.array([segment[int(i)] for i in ids[on_marker]], dtype=np.int64)
     return {
         "accuracy": res.truth["labeling_accuracy"],
         "root_within_5cm": res.truth["root_within_5cm"],
         "restarts": res.reinitializations,
+        "named_right": float(np.mean(named == rec.truth.marker_segment[labels[on_marker]])),
     }
 
 
@@ -159,7 +168,8 @@ def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float 
     default artifacts) of several simulation seeds, against issue 3's bars (labeling
     accuracy, root within 5 cm), not only seed 0's twelve that the tests check: tracker
     changes move single misses from one recording to another, so judge them on many.
-    Runs on every core; the figures do not depend on it."""
+    Also the share of labeled marker observations the labeled output names for their true
+    segment (``named_right``). Runs on every core; the figures do not depend on it."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
@@ -183,6 +193,9 @@ def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float 
             min(r["root_within_5cm"] for r in mine.values()), 4
         )
         out[f"{ds}_restarts"] = sum(r["restarts"] for r in mine.values())
+        named = np.array([r["named_right"] for r in mine.values()])
+        out[f"{ds}_named_right_mean"] = round(float(named.mean()), 4)
+        out[f"{ds}_named_right_min"] = round(float(named.min()), 4)
         out[f"{ds}_misses"] = [
             f"seed {s} recording {i}: accuracy {r['accuracy']:.4f}, root {r['root_within_5cm']:.4f}"
             for (i, s), r in sorted(mine.items(), key=lambda kv: (kv[0][1], kv[0][0]))
