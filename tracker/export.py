@@ -29,10 +29,9 @@ JOINT_CHANNELS = ("Zrotation", "Xrotation", "Yrotation")
 def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[int, int]:
     """Segment index of every marker id that labels an observation: the segment whose
     cylinder side is closest to the id's observations most often, in the tracked pose of
-    each frame (:func:`tracker.kernels.nearest_side`; by the capsule distance the tracker
-    uses, markers near a joint were named for the bone across it: on the default
-    recordings, 77% to 86% of the sheep's labeled observations were named right, 85% to
-    92% by the side; README, "Commands", on `--out labeled.c3d`)."""
+    each frame (:func:`tracker.kernels.nearest_side`). By the capsule distance the tracker
+    attaches with, markers near a joint were often named for the bone across it (README,
+    "Commands", on ``--out labeled.c3d``)."""
     from tracker import kernels
     from tracker.model import SkeletonArrays
 
