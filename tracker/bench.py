@@ -185,7 +185,7 @@ def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float 
         "bars": {"accuracy": accuracy_bar, "root_within_5cm": root_bar},
     }
     for ds in bodies:
-        mine = {(i, s): r for (d, i, s), r in rows.items() if d == ds}
+        mine = {(s, i): r for (d, i, s), r in sorted(rows.items()) if d == ds}
         acc = np.array([r["accuracy"] for r in mine.values()])
         out[f"{ds}_accuracy_mean"] = round(float(acc.mean()), 4)
         out[f"{ds}_accuracy_min"] = round(float(acc.min()), 4)
@@ -198,7 +198,7 @@ def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float 
         out[f"{ds}_named_right_min"] = round(float(named.min()), 4)
         out[f"{ds}_misses"] = [
             f"seed {s} recording {i}: accuracy {r['accuracy']:.4f}, root {r['root_within_5cm']:.4f}"
-            for (i, s), r in sorted(mine.items(), key=lambda kv: (kv[0][1], kv[0][0]))
+            for (s, i), r in sorted(mine.items())
             if r["accuracy"] < accuracy_bar or r["root_within_5cm"] < root_bar
         ]
     out["recordings"] = len(jobs)
