@@ -41,11 +41,6 @@ def test_sheep_manual_guess_scores_clearly_worse_than_ground_truth(sheep_recordi
     assert guess > 1.5 * truth
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured with simulator version 4 and benchmark version 5: 23 of 24 rise "
-    "(version 4: 21); the metacarpus length does not",
-)
 def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_every_one(small):
     """Each of the sheep's 24 parameters scaled by 0.6 and 1.6 alone, loss averaged over the
     two small-profile recordings (Eq. 12), as issue 3 asks (see README, "Is the loss

@@ -52,10 +52,10 @@ FITTED = {  # file -> the fit of its subject (make fit-real)
 # lost and re-initializations of every file
 PURITY_MISSED: dict[str, str] = {}  # every file meets the purity bar at seed 0
 LOSS_MEASURED = {
-    "01_01": (1.0, 5),
-    "85_02": (1.0, 3),
+    "01_01": (1.0, 1),
+    "85_02": (1.0, 0),
     "85_12": (1.0, 0),
-    HDM: (1.0, 1),
+    HDM: (1.0, 2),
     "cmu_02_05": (1.0, 0),
     SMALL: (1.0, 0),
 }
@@ -174,7 +174,7 @@ def test_bar_no_lost_track(rows, stem):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured *0 50.6%, *1 49.6%, *2 51.7% with the fitted template, seed 0: a copy "
+    reason="measured *0 50.6%, *1 49.7%, *2 54.1% with the fitted template, seed 0: a copy "
     "and its marker are identical rows, so which one keeps the label is a coin toss",
 )
 def test_bar_hdm_ghosts_unlabeled_literally(rows):

@@ -29,12 +29,10 @@ def _with_frames(rec, edit):
     return Recording.from_frames(frames, rec.rate, name=rec.name, meta=rec.meta, truth=truth)
 
 
-# Measured (simulator version 4, benchmark version 5): labeling accuracy where it misses 98%
-LABELING_MISSED = {
-    ("sheep", 0): "97.96%: the right femur starts hidden and is fitted with its knee 6 cm "
-    "off; the tibia's markers are put on with that pose and hold it, so r_femur_2 stays "
-    "4.9 cm from its cylinder and unlabeled for 387 frames",
-}
+# Measured (simulator version 4, benchmark version 6): labeling accuracy where it misses
+# 98%. None does: sheep recording 0, 97.96% with version 5, reaches 98.10% since a marker
+# can move to a bone no marker holds (tracker.kernels.moves_with_neighbour).
+LABELING_MISSED: dict[tuple[str, int], str] = {}
 
 
 def _gt_case(dataset, index):
@@ -202,28 +200,37 @@ def test_a_lost_marker_does_not_displace_a_pair_within_the_gate():
     assert rows.tolist() == [0] and cols.tolist() == [1]
 
 
-def _hock_marker(moves_with_metatarsus, frames=300):
+def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
     """A marker put on the tibia just below the hock while the hock flexes back and forth;
-    returns the frame it moves to the metatarsus, or None."""
+    returns the frame it moves to the metatarsus, or None. With ``metatarsus_seen`` False
+    no marker holds the metatarsus: the tracker keeps it in its start pose while the true
+    one flexes."""
     from tracker.kernels import _local, moves_with_neighbour, quat_to_matrix
 
     parent, body = np.array([-1, 0]), np.array([0, 1])
     widths = np.array([0.05, 0.025])
+    bones = np.array([[0.0, 0.0, -0.25], [0.0, 0.0, -0.15]])
+    seen = np.array([1, 1 if metatarsus_seen else 0])
     hock = np.array([0.0, 0.0, 0.25])
     start, end = np.array([[0.0, 0.0, 0.5], hock]), np.zeros((2, 3))
     rot = np.stack([np.eye(3), np.eye(3)])
+    true_metatarsus = np.eye(3)
     on_metatarsus = np.array([0.027, 0.0, -0.043])
-    nb, nb_off, rig = np.full(1, -1), np.zeros((1, 3)), np.zeros((1, 3))
+    nb, nb_off, rig = np.full(1, -1), np.zeros((1, 3)), np.zeros((1, 4))
     off, local = None, np.empty(3)
     for t in range(frames):
         half = 0.25 * np.sin(2 * np.pi * t / 100)  # +-29 degrees of flexion at 1 Hz
-        quat_to_matrix(np.array([np.cos(half), 0.0, np.sin(half), 0.0]), rot[1])
+        quat_to_matrix(np.array([np.cos(half), 0.0, np.sin(half), 0.0]), true_metatarsus)
+        if metatarsus_seen:
+            rot[1] = true_metatarsus
         end[0], end[1] = hock, hock + rot[1] @ np.array([0.0, 0.0, -0.15])
-        z = hock + (rot[1] if moves_with_metatarsus else rot[0]) @ on_metatarsus
+        z = hock + (true_metatarsus if moves_with_metatarsus else rot[0]) @ on_metatarsus
         _local(z, start[0], rot[0], local)
         off = local.copy() if off is None else off
-        if moves_with_neighbour(0, z, local, 0, parent, body, start, end, rot, widths,
-                                off[None], nb, nb_off, rig, 0.05, 0.25, 50, 0.025):  # fmt: skip
+        if moves_with_neighbour(
+            0, z, local, 0, parent, body, bones, start, end, rot, widths, off[None], nb, nb_off,
+            rig, seen, 0.05, 0.25, 50, 0.025,
+        ):  # fmt: skip
             assert nb[0] == 1
             return t
         off += 0.05 * (local - off)
@@ -237,6 +244,16 @@ def test_a_marker_moving_with_the_bone_across_the_joint_moves_to_it():
 
 def test_a_marker_still_in_its_own_bones_frame_stays():
     assert _hock_marker(moves_with_metatarsus=False) is None
+
+
+def test_a_marker_keeping_its_distance_to_the_joint_moves_to_the_unseen_bone_there():
+    # no marker holds the metatarsus, so its frame tells nothing; the marker's distance to
+    # the hock stays put while it turns in the tibia's frame
+    assert _hock_marker(moves_with_metatarsus=True, metatarsus_seen=False) is not None
+
+
+def test_a_marker_still_in_its_own_bones_frame_stays_though_the_bone_beyond_is_unseen():
+    assert _hock_marker(moves_with_metatarsus=False, metatarsus_seen=False) is None
 
 
 def test_start_fits_include_the_body_turned_half_way(human_recordings):

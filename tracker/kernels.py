@@ -828,22 +828,57 @@ def _free_slot(mk_state, mk_last, t, recycle_after):
 
 
 RIGID_FLOOR = 0.005  # m rms: a marker that moves less in its own bone's frame stays
+FUNCTIONAL_FLOOR = 0.003  # m rms, and the share of that the distance to the joint may
+FUNCTIONAL_RATIO = 0.1  # change (mean squares), for the test against an unseen bone
+
+
+@njit(cache=True)
+def _joint_with(s, c, parent, start):
+    """The joint shared by neighbouring segments s and c (one the other's parent)."""
+    return start[c] if parent[c] == s else start[s]
 
 
 @njit(cache=True)
 def moves_with_neighbour(
-    k, z, local, s, parent, body, start, end, rot, widths, mk_off, mk_nb, mk_nb_off, mk_rig,
-    rate, rigid_ratio, rigid_frames, tolerance,
+    k, z, local, s, parent, body, bones, start, end, rot, widths, mk_off, mk_nb, mk_nb_off,
+    mk_rig, seen, rate, rigid_ratio, rigid_frames, tolerance,
 ):  # fmt: skip
     """Whether marker k (on segment s, seen at z, ``local`` in s's frame) should move to
-    the neighbouring segment across the joint nearest to it: a marker belongs to the bone
-    it moves with (Schubert et al. 2015). Near a joint both bones' cylinders fit it alike,
-    but only in its own bone's frame does it stay put as the joint turns. Tracks, per
-    marker, the mean squared change of its position in both frames (mk_rig)."""
+    a neighbouring segment across a joint: a marker belongs to the bone it moves with
+    (Schubert et al. 2015). Near a joint both bones' cylinders fit it alike, but only in
+    its own bone's frame does it stay put as the joint turns. Tracks, per marker, the mean
+    squared change of its position in both frames (mk_rig: own, other, frames, test).
+
+    A neighbour with no marker seen lately (``seen``) is not tracked, so its frame tells
+    nothing; a marker rigid in it keeps its distance to the joint the two bones share,
+    though, while it turns in s's frame (a functional test, as for joint centres). That
+    neighbour is tried first, across the joint nearer the marker, and the marker takes its
+    position in that bone's frame as it is; the skin pull then brings the bone to it."""
     nb = mk_nb[k]
-    if nb < 0:  # the bone across the nearer joint that turns against s
-        q = np.empty(3)
+    if nb < 0:
+        b = bones[s]
+        ln2 = b[0] ** 2 + b[1] ** 2 + b[2] ** 2
+        u = (local[0] * b[0] + local[1] * b[1] + local[2] * b[2]) / ln2
         best = 1e300
+        for c in range(parent.shape[0]):  # an unseen bone across the nearer joint
+            if (
+                seen[c] == 0
+                and body[c] != body[s]
+                and ((parent[c] == s and u >= 0.5) or (c == parent[s] and u < 0.5))
+            ):
+                j = _joint_with(s, c, parent, start)
+                rho = np.sqrt((z[0] - j[0]) ** 2 + (z[1] - j[1]) ** 2 + (z[2] - j[2]) ** 2)
+                bc = bones[c]
+                reach = np.sqrt(bc[0] ** 2 + bc[1] ** 2 + bc[2] ** 2) + widths[c]
+                if rho < reach and rho < best:
+                    best, nb = rho, c
+        if nb >= 0:
+            mk_nb[k] = nb
+            mk_nb_off[k, 0] = best
+            mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = 0.0
+            mk_rig[k, 3] = 1.0
+            return False
+        q = np.empty(3)  # the bone across the nearer joint that turns against s
         for c in range(parent.shape[0]):
             if (c == parent[s] or parent[c] == s) and body[c] != body[s]:
                 e = abs(closest_on_bone(z, start[c], end[c], q) - widths[c])
@@ -853,26 +888,43 @@ def moves_with_neighbour(
             return False
         mk_nb[k] = nb
         _local(z, start[nb], rot[body[nb]], mk_nb_off[k])
-        mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = 0.0
+        mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = mk_rig[k, 3] = 0.0
         return False
-    there = np.empty(3)
-    _local(z, start[nb], rot[body[nb]], there)
     own = 0.0
     other = 0.0
     for x in range(3):
         own += (local[x] - mk_off[k, x]) ** 2
-        other += (there[x] - mk_nb_off[k, x]) ** 2
-        mk_nb_off[k, x] += rate * (there[x] - mk_nb_off[k, x])
+    functional = mk_rig[k, 3] > 0.5
+    if functional and seen[nb] > 0:  # another marker holds it now: test in its frame
+        mk_nb[k] = -1
+        return False
+    if functional:
+        j = _joint_with(s, nb, parent, start)
+        rho = np.sqrt((z[0] - j[0]) ** 2 + (z[1] - j[1]) ** 2 + (z[2] - j[2]) ** 2)
+        other = (rho - mk_nb_off[k, 0]) ** 2
+        mk_nb_off[k, 0] += rate * (rho - mk_nb_off[k, 0])
+    else:
+        there = np.empty(3)
+        _local(z, start[nb], rot[body[nb]], there)
+        for x in range(3):
+            other += (there[x] - mk_nb_off[k, x]) ** 2
+            mk_nb_off[k, x] += rate * (there[x] - mk_nb_off[k, x])
     w = 1.0 / rigid_frames
     mk_rig[k, 0] += w * (own - mk_rig[k, 0])
     mk_rig[k, 1] += w * (other - mk_rig[k, 1])
     mk_rig[k, 2] += 1.0
+    floor, ratio = RIGID_FLOOR, rigid_ratio
+    if functional:
+        floor, ratio = FUNCTIONAL_FLOOR, FUNCTIONAL_RATIO
     if not (
         mk_rig[k, 2] >= rigid_frames
-        and mk_rig[k, 0] > RIGID_FLOOR**2
-        and mk_rig[k, 1] < rigid_ratio * mk_rig[k, 0]
+        and mk_rig[k, 0] > floor**2
+        and mk_rig[k, 1] < ratio * mk_rig[k, 0]
     ):
         return False
+    if functional:
+        _local(z, start[nb], rot[body[nb]], mk_nb_off[k])
+        return True
     q = np.empty(3)  # and it lies on that bone's cylinder as well
     return abs(closest_on_bone(z, start[nb], end[nb], q) - widths[nb]) < tolerance
 
@@ -890,6 +942,10 @@ def update_markers(
     confirmed are dropped, and points that lie on a cylinder surface, clear of every
     labeled point, become new (tentative) markers. Returns the next free marker id."""
     local = np.empty(3)
+    seen = np.zeros(start.shape[0], dtype=np.int64)  # confirmed markers seen lately
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == CONFIRMED and mk_last[k] > t - recycle_after:
+            seen[mk_seg[k]] += 1
     for n in range(pair_obs.shape[0]):
         i, k = pair_obs[n], pair_mk[n]
         s = mk_seg[k]
@@ -897,10 +953,14 @@ def update_markers(
         _local(z, start[s], rot[body[s]], local)
         if mk_state[k] == CONFIRMED:
             if moves_with_neighbour(
-                k, z, local, s, parent, body, start, end, rot, widths, mk_off, mk_nb,
-                mk_nb_off, mk_rig, offset_rate, rigid_ratio, rigid_frames, surface_tolerance,
+                k, z, local, s, parent, body, bones, start, end, rot, widths, mk_off, mk_nb,
+                mk_nb_off, mk_rig, seen, offset_rate, rigid_ratio, rigid_frames,
+                surface_tolerance,
             ):  # fmt: skip
-                s = mk_seg[k] = mk_nb[k]
+                c = mk_nb[k]
+                seen[s] -= 1
+                seen[c] += 1
+                s = mk_seg[k] = c
                 mk_nb[k] = -1
                 for x in range(3):
                     mk_off[k, x] = mk_nb_off[k, x]
