@@ -833,9 +833,11 @@ FUNCTIONAL_RATIO = 0.1  # change (mean squares), for the test against an unseen 
 
 
 @njit(cache=True)
-def _joint_with(s, c, parent, start):
-    """The joint shared by neighbouring segments s and c (one the other's parent)."""
-    return start[c] if parent[c] == s else start[s]
+def _joint_distance(z, s, c, parent, start):
+    """Distance of z to the joint shared by neighbouring segments s and c (one the other's
+    parent)."""
+    j = start[c] if parent[c] == s else start[s]
+    return np.sqrt((z[0] - j[0]) ** 2 + (z[1] - j[1]) ** 2 + (z[2] - j[2]) ** 2)
 
 
 @njit(cache=True)
@@ -866,8 +868,7 @@ def moves_with_neighbour(
                 and body[c] != body[s]
                 and ((parent[c] == s and u >= 0.5) or (c == parent[s] and u < 0.5))
             ):
-                j = _joint_with(s, c, parent, start)
-                rho = np.sqrt((z[0] - j[0]) ** 2 + (z[1] - j[1]) ** 2 + (z[2] - j[2]) ** 2)
+                rho = _joint_distance(z, s, c, parent, start)
                 bc = bones[c]
                 reach = np.sqrt(bc[0] ** 2 + bc[1] ** 2 + bc[2] ** 2) + widths[c]
                 if rho < reach and rho < best:
@@ -899,8 +900,7 @@ def moves_with_neighbour(
         mk_nb[k] = -1
         return False
     if functional:
-        j = _joint_with(s, nb, parent, start)
-        rho = np.sqrt((z[0] - j[0]) ** 2 + (z[1] - j[1]) ** 2 + (z[2] - j[2]) ** 2)
+        rho = _joint_distance(z, s, nb, parent, start)
         other = (rho - mk_nb_off[k, 0]) ** 2
         mk_nb_off[k, 0] += rate * (rho - mk_nb_off[k, 0])
     else:

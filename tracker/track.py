@@ -273,7 +273,9 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
         ids=np.arange(cap, dtype=np.int64),  # slot -> public marker id
         anchor=np.zeros((cap, 3)),  # offset when the marker was put on
         nb=np.full(cap, -1, dtype=np.int64),  # the bone across the nearer joint
-        nb_off=np.zeros((cap, 3)),  # the marker's position in that bone's frame
+        # the marker's position in that bone's frame; for a bone no marker holds, [0] is
+        # its distance to their joint instead (tracker.kernels.moves_with_neighbour)
+        nb_off=np.zeros((cap, 3)),
         rig=np.zeros((cap, 4)),  # mean squared change in both frames, frames counted, test
     )
     mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t
