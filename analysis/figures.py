@@ -51,7 +51,7 @@ def _skeleton(template, config):
 
 
 def _template(rs):
-    from tracker.template import load_template
+    from tracker.body.template import load_template
 
     return load_template(rs.runs[0].benchmark["template"])
 
@@ -82,7 +82,7 @@ def table2(f, out: Path, validator) -> None:
 
 
 def _track_all(recordings, skeleton, start=None):
-    from tracker.track import track
+    from tracker.tracking.track import track
 
     return [track(rec, skeleton, start_frame=start) for rec in recordings]
 

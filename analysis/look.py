@@ -5,7 +5,7 @@ Numbers (Table II, the loss) say how far a skeleton is off; these pictures say w
 pose of Table II (every rotation identity, root at the origin) in a side and a front view,
 so only bone parameters differ. :func:`draw_tracked_frame` shows what the tracker made of
 one frame: the tracked bones over the observations it labelled and the ones it left
-unlabelled, in the style of :mod:`tracker.draw`.
+unlabelled, in the style of :mod:`tracker.io.draw`.
 """
 
 from __future__ import annotations
@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from analysis.table2 import joint_difference, reference_pose_joints
-from tracker.draw import (
+from tracker.body.kinematics import forward_kinematics, identity_quaternions
+from tracker.body.template import Skeleton
+from tracker.io.draw import (
     _BONE,
     _GHOST,
     _MARKER,
@@ -25,9 +27,7 @@ from tracker.draw import (
     draw_muscles,
     style_views,
 )
-from tracker.draw import _bones as _true_bones
-from tracker.kinematics import forward_kinematics, identity_quaternions
-from tracker.template import Skeleton
+from tracker.io.draw import _bones as _true_bones
 
 __all__ = ["draw_skeletons", "draw_tracked_frame"]
 

@@ -4,7 +4,7 @@ truth, for the skeleton optimized under Meyer et al.'s loss (Eq. 3) and under ou
 Both skeletons are put in the same fixed reference pose, every joint rotation identity and
 the root at the origin ("root aligned"), so the difference reflects bone parameters only,
 not tracking. The joints are the root plus every segment's end joint, as in
-``tracker.evaluate.joint_positions``.
+``tracker.tracking.evaluate.joint_positions``.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from analysis.files import write_texts
-from tracker.kinematics import forward_kinematics, identity_quaternions
-from tracker.template import Skeleton, Template
+from tracker.body.kinematics import forward_kinematics, identity_quaternions
+from tracker.body.template import Skeleton, Template
 
 __all__ = [
     "LOSSES",

@@ -16,10 +16,10 @@ from pathlib import Path
 from ConfigSpace import ConfigurationSpace, Float, Integer
 
 from benchmarks.base import Benchmark, ConfigurationError, Evaluation
-from tracker.recording import Recording, read_recording
-from tracker.simulate import DATASETS, PROFILES, simulate_recording
-from tracker.template import load_template
-from tracker.track import track
+from tracker.body.template import load_template
+from tracker.io.recording import Recording, read_recording
+from tracker.synthetic.simulate import DATASETS, PROFILES, simulate_recording
+from tracker.tracking.track import track
 
 __all__ = ["SkeletonBenchmark"]
 
@@ -66,7 +66,7 @@ class SkeletonBenchmark(Benchmark):
             raise ValueError("recordings without a true template need template=...")
         self.template = load_template(name)
         if scale != 1.0:
-            from tracker.template_file import scale_template
+            from tracker.body.template_file import scale_template
 
             self.template = scale_template(self.template, scale)
         self.scale, self.start_frame, self.start_at = scale, start_frame, start_at

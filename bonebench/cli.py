@@ -17,8 +17,8 @@ ARTIFACT_SWITCHES = ("noise", "soft_tissue", "drift", "occlusion", "dropouts", "
 
 
 def _simulate(args) -> int:
-    from tracker.datasets import ARTIFACTS
-    from tracker.simulate import DATASETS, simulate_dataset
+    from tracker.synthetic.datasets import ARTIFACTS
+    from tracker.synthetic.simulate import DATASETS, simulate_dataset
 
     names = list(DATASETS) if args.dataset == "all" else [args.dataset]
     switched_off = [a for a in ARTIFACT_SWITCHES if getattr(args, f"no_{a}")]
@@ -37,8 +37,8 @@ def _simulate(args) -> int:
 
 
 def _show(args) -> int:
-    from tracker.draw import draw_frame
-    from tracker.recording import read_recording
+    from tracker.io.draw import draw_frame
+    from tracker.io.recording import read_recording
 
     rec = read_recording(args.recording)
     out = draw_frame(rec, frame=args.frame, out=args.out)
@@ -47,9 +47,9 @@ def _show(args) -> int:
 
 
 def _track(args) -> int:
-    from tracker.recording import read_recording
-    from tracker.template import load_template
-    from tracker.track import track
+    from tracker.body.template import load_template
+    from tracker.io.recording import read_recording
+    from tracker.tracking.track import track
 
     for out in args.out or []:  # before tracking: a wrong name fails at once
         if Path(out).suffix.lower() not in (".c3d", ".bvh"):
@@ -74,11 +74,11 @@ def _track(args) -> int:
     result = track(rec, skeleton, start_frame=args.start_frame, objective=args.objective)
     summary = {"recording": str(args.recording), "template": template.name, **result.summary()}
     if args.save:
-        from tracker.track import save_result
+        from tracker.tracking.track import save_result
 
         summary["saved"] = str(save_result(result, args.save, summary))
     for out in args.out or []:
-        from tracker.export import write_bvh, write_labeled_c3d
+        from tracker.io.export import write_bvh, write_labeled_c3d
 
         suffix = Path(out).suffix.lower()
         if suffix == ".c3d":
@@ -116,9 +116,9 @@ def _read_params(path, template):
 
 def _bench(args) -> int:
     if args.what == "optimizers":
-        from optimizers.bench import run_benchmark
+        from experiments.bench_optimizers import run_benchmark
     else:
-        from tracker.bench import run_benchmark
+        from experiments.bench_tracker import run_benchmark
 
     _print(run_benchmark(args.what), args.json)
     return 0
@@ -149,7 +149,7 @@ def _run(args) -> int:
 
 
 def _fit(args) -> int:
-    from bonebench.fit import fit
+    from runner.fit import fit
 
     start = args.start_frame
     if start not in (None, "auto"):
@@ -177,14 +177,14 @@ def _fit(args) -> int:
 
 
 def _validate_real(args) -> int:
-    from tracker.real_validation import (
+    from experiments.real_validation import (
         REAL_DIR,
         format_spread,
         format_table,
         seed_spread,
         validate_real,
     )
-    from tracker.template import load_template
+    from tracker.body.template import load_template
 
     folder = Path(args.folder) if args.folder else REAL_DIR
     if not folder.is_dir():

@@ -68,7 +68,7 @@ def make_benchmark(spec: RunSpec, root: Path):
             "own", objective=spec.objective, start_frame=spec.start_frame,
             **spec.benchmark_options,
         )  # fmt: skip
-    from tracker.simulate import simulate_dataset
+    from tracker.synthetic.simulate import simulate_dataset
 
     paths = simulate_dataset(
         spec.dataset, recordings_folder(root, spec.profile, spec.data_seed), spec.profile,

@@ -186,7 +186,7 @@ def _describe(spec: RunSpec, r: dict) -> str:
 def prepare_recordings(study: Study, root: Path, show: bool = True) -> None:
     """Simulate every dataset the study needs once, before any run starts (runs only read
     them; two runs never write one file)."""
-    from tracker.simulate import simulate_dataset
+    from tracker.synthetic.simulate import simulate_dataset
 
     for dataset, profile, seed in study.recordings_needed():
         simulate_dataset(dataset, recordings_folder(root, profile, seed), profile, seed,

@@ -141,7 +141,7 @@ def study_from_dict(raw: dict, path: Path | None = None, name: str | None = None
         fail("optimizer_options must be tables, e.g. [optimizer_options.tpe]")
 
     from optimizers.registry import get_optimizer
-    from tracker.datasets import DATASETS, PROFILES
+    from tracker.synthetic.datasets import DATASETS, PROFILES
 
     runs, seen = [], set()
     for k, s in enumerate(sets):

@@ -21,7 +21,7 @@ def real_data() -> Path:
 
 @cache
 def _default(dataset: str, index: int):
-    from tracker.simulate import simulate_recording
+    from tracker.synthetic.simulate import simulate_recording
 
     return simulate_recording(dataset, index, "default", seed=0)
 

@@ -19,7 +19,7 @@ from analysis.stats import (
 )
 from analysis.table1 import table1_csv, table1_latex, table1_markdown, write_table1
 from analysis.table2 import joint_difference, reference_pose_joints, write_table2
-from tracker.template import load_template
+from tracker.body.template import load_template
 
 
 def curve(optimizer, seed, spent, loss, budget=1000.0, dataset="toy"):

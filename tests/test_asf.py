@@ -10,13 +10,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bonebench.errors import TemplateError
-from tracker.asf import read_asf
-from tracker.evaluate import labeling_accuracy
-from tracker.kinematics import forward_kinematics, identity_quaternions
-from tracker.simulate import simulate_recording
-from tracker.template import load_template
-from tracker.template_file import write_template
-from tracker.track import track
+from tracker.body.asf import read_asf
+from tracker.body.kinematics import forward_kinematics, identity_quaternions
+from tracker.body.template import load_template
+from tracker.body.template_file import write_template
+from tracker.synthetic.simulate import simulate_recording
+from tracker.tracking.evaluate import labeling_accuracy
+from tracker.tracking.track import track
 
 EXAMPLE = Path(__file__).parent / "data" / "example.asf"
 UNIT = 0.0254 / 0.45  # metres per file unit of a CMU-style file (length 0.45)

@@ -64,7 +64,7 @@ def test_skeleton_space_is_half_to_twice_the_template():
 
 
 def test_start_frame_joins_the_space_for_a_single_recording():
-    from tracker.simulate import simulate_recording
+    from tracker.synthetic.simulate import simulate_recording
 
     rec = simulate_recording("sheep", 0, "small", 0)
     bench = SkeletonBenchmark("sheep", start_frame=True, recordings=[rec])

@@ -1,4 +1,4 @@
-"""tracker.c3d: real C3D files become unlabeled recordings in metres; bad files fail clearly."""
+"""tracker.io.c3d: real C3D files become unlabeled recordings in metres; bad files fail clearly."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from bonebench.errors import RecordingError
-from tracker.c3d import read_c3d
-from tracker.recording import read_recording
+from tracker.io.c3d import read_c3d
+from tracker.io.recording import read_recording
 
 ezc3d = pytest.importorskip("ezc3d")
 

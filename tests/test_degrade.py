@@ -1,5 +1,5 @@
-"""tracker.degrade (occlusion bursts, added ghosts) and the real-data scores of
-tracker.evaluate, on small hand-made recordings and label arrays with known answers."""
+"""tracker.synthetic.degrade (occlusion bursts, added ghosts) and the real-data scores of
+tracker.tracking.evaluate, on small hand-made recordings and label arrays with known answers."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from bonebench.errors import RecordingError
-from tracker import evaluate as ev
-from tracker.degrade import ADDED_GHOST, degrade
-from tracker.recording import GroundTruth, Recording, load_recording, save_recording
+from tracker.io.recording import GroundTruth, Recording, load_recording, save_recording
+from tracker.synthetic.degrade import ADDED_GHOST, degrade
+from tracker.tracking import evaluate as ev
 
 RATE = 100.0
 N_MARKERS = 12

@@ -1,4 +1,4 @@
-"""tracker.draw and ``bonebench show``: one frame becomes a PNG; bad requests fail clearly."""
+"""tracker.io.draw and ``bonebench show``: one frame becomes a PNG; bad requests fail clearly."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from bonebench.cli import main
-from tracker.draw import draw_frame
-from tracker.kinematics import forward_kinematics, identity_quaternions
-from tracker.recording import GroundTruth, Recording, save_recording
-from tracker.template import load_template
+from tracker.body.kinematics import forward_kinematics, identity_quaternions
+from tracker.body.template import load_template
+from tracker.io.draw import draw_frame
+from tracker.io.recording import GroundTruth, Recording, save_recording
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

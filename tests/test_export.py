@@ -1,4 +1,4 @@
-"""tracker.export: a tracked recording as labeled C3D and its motion as BVH read back right."""
+"""tracker.io.export: a tracked recording as labeled C3D and its motion as BVH read back right."""
 
 from __future__ import annotations
 
@@ -8,18 +8,24 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from tracker.evaluate import joint_positions
-from tracker.export import bvh_parents, marker_names, marker_segments, write_bvh, write_labeled_c3d
-from tracker.kinematics import forward_kinematics
-from tracker.template import load_template
+from tracker.body.kinematics import forward_kinematics
+from tracker.body.template import load_template
+from tracker.io.export import (
+    bvh_parents,
+    marker_names,
+    marker_segments,
+    write_bvh,
+    write_labeled_c3d,
+)
+from tracker.tracking.evaluate import joint_positions
 
 ezc3d = pytest.importorskip("ezc3d")
 
 
 @pytest.fixture(scope="module")
 def tracked():
-    from tracker.simulate import simulate_recording
-    from tracker.track import track
+    from tracker.synthetic.simulate import simulate_recording
+    from tracker.tracking.track import track
 
     rec = simulate_recording("tiny", 0, "small", 0)
     skeleton = rec.truth.skeleton()
@@ -99,8 +105,8 @@ def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recordin
     export's names are right for more labeled observations than naming by the capsule
     distance the tracker uses (measured 0.924 against 0.859)."""
     from tracker import kernels
-    from tracker.model import SkeletonArrays
-    from tracker.track import track
+    from tracker.body.model import SkeletonArrays
+    from tracker.tracking.track import track
 
     rec = default_recording("sheep", 1)
     skeleton = rec.truth.skeleton()
@@ -235,8 +241,8 @@ def test_bonebench_track_writes_labeled_c3d_and_bvh(tmp_path, capsys):
     import ezc3d
 
     from bonebench.cli import main
-    from tracker.recording import save_recording
-    from tracker.simulate import simulate_recording
+    from tracker.io.recording import save_recording
+    from tracker.synthetic.simulate import simulate_recording
 
     take = tmp_path / "take.npz"
     save_recording(simulate_recording("tiny", 1, "small", 0), take)

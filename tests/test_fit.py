@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from bonebench.cli import main
-from bonebench.fit import FitError, fit, standing_height
-from tracker.recording import save_recording
-from tracker.simulate import simulate_recording
-from tracker.template import load_template
-from tracker.track import track
+from runner.fit import FitError, fit, standing_height
+from tracker.body.template import load_template
+from tracker.io.recording import save_recording
+from tracker.synthetic.simulate import simulate_recording
+from tracker.tracking.track import track
 
 ezc3d = pytest.importorskip("ezc3d")
 
@@ -79,7 +79,7 @@ def test_fitted_template_is_a_template_whose_defaults_are_the_fit(fitted, files)
     tpl = load_template(o.files["fitted_template"])
     params = json.loads(o.files["fitted_params"].read_text())
     np.testing.assert_allclose(tpl.default_parameters(), [params[n] for n in tpl.parameter_names])
-    from tracker.recording import read_recording
+    from tracker.io.recording import read_recording
 
     rec = read_recording(files[0])
     assert track(rec, tpl.skeleton()).loss == pytest.approx(o.fitted["tiny_00"]["loss"], rel=1e-12)
@@ -127,7 +127,7 @@ def test_auto_start_frame_is_optimized_per_recording(files, tmp_path):
 
 
 def test_height_scales_a_human_template_to_the_subject():
-    from bonebench.fit import _scale
+    from runner.fit import _scale
 
     male = load_template("human_male")
     assert standing_height(male) == pytest.approx(1.741, abs=0.01)
@@ -158,7 +158,7 @@ def test_recordings_of_different_frame_rates_are_refused_naming_both(tmp_path):
 
 
 def test_recordings_in_different_units_fit_together(files, tmp_path):
-    from tracker.recording import read_recording
+    from tracker.io.recording import read_recording
 
     rec = simulate_recording("tiny", 1, "small", 0)
     mm = read_recording(_as_c3d(rec, tmp_path / "mm.c3d", "mm"))

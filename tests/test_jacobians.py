@@ -5,8 +5,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from tracker import kernels
-from tracker.model import SkeletonArrays
-from tracker.template import load_template
+from tracker.body.model import SkeletonArrays
+from tracker.body.template import load_template
 
 EPS = 1e-6
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from tracker.kinematics import forward_kinematics, identity_quaternions
-from tracker.template import load_template, template_from_dict
+from tracker.body.kinematics import forward_kinematics, identity_quaternions
+from tracker.body.template import load_template, template_from_dict
 
 S45 = np.sqrt(0.5)
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from tests.conftest import map_on_both_cores
-from tracker.simulate import simulate_recording
-from tracker.template import load_template
-from tracker.track import track
+from tracker.body.template import load_template
+from tracker.synthetic.simulate import simulate_recording
+from tracker.tracking.track import track
 
 N_RANDOM = 100  # README reports the same check with 500
 

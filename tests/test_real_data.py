@@ -17,7 +17,7 @@ import pytest
 
 pytest.importorskip("ezc3d")
 
-from tracker.real_validation import (  # noqa: E402
+from experiments.real_validation import (  # noqa: E402
     BAR,
     bars,
     format_table,
@@ -26,7 +26,7 @@ from tracker.real_validation import (  # noqa: E402
     validate_file,
     validate_real,
 )
-from tracker.template import load_template  # noqa: E402
+from tracker.body.template import load_template  # noqa: E402
 
 REAL_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 FRAMES = {  # from the table in REAL_DIR / README.md
@@ -188,7 +188,7 @@ def test_bar_hdm_copies_do_not_become_second_markers(rows):
 
 def test_cli_validates_each_file_with_the_fit_that_covers_it(tmp_path, capsys):
     from bonebench.cli import main
-    from bonebench.fit import fit
+    from runner.fit import fit
 
     src = REAL_DIR / f"{SMALL}.c3d"
     if not src.is_file():

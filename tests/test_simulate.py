@@ -6,10 +6,10 @@ from scipy.spatial.transform import Rotation
 
 from bonebench.cli import main
 from tracker import kernels
-from tracker.datasets import ARTIFACTS, DATASETS, PROFILES
-from tracker.kinematics import forward_kinematics
-from tracker.recording import load_recording, save_recording
-from tracker.simulate import simulate_dataset, simulate_recording
+from tracker.body.kinematics import forward_kinematics
+from tracker.io.recording import load_recording, save_recording
+from tracker.synthetic.datasets import ARTIFACTS, DATASETS, PROFILES
+from tracker.synthetic.simulate import simulate_dataset, simulate_recording
 
 
 def _marker_tracks(rec):

@@ -14,9 +14,9 @@ from analysis.smoothness import (
     root_speed,
     speed_differences,
 )
-from tracker.simulate import simulate_recording
-from tracker.template import load_template
-from tracker.track import track
+from tracker.body.template import load_template
+from tracker.synthetic.simulate import simulate_recording
+from tracker.tracking.track import track
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

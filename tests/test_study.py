@@ -95,7 +95,7 @@ def test_bonebench_analyze_on_an_empty_folder_says_so_and_exits_2(tmp_path, caps
 
 
 def test_the_optimizer_overhead_benchmark_reports_ask_and_tell_times():
-    from optimizers.bench import run_benchmark
+    from experiments.bench_optimizers import run_benchmark
 
     out = run_benchmark(names=["random"], repeats=2)
     assert out["random"]["median_ask_s"] >= 0 and out["random"]["first_200_s"] > 0
@@ -103,8 +103,8 @@ def test_the_optimizer_overhead_benchmark_reports_ask_and_tell_times():
 
 def test_a_set_of_your_own_recordings_needs_no_dataset(tmp_path):
     from runner.execute import make_benchmark
-    from tracker.recording import save_recording
-    from tracker.simulate import simulate_recording
+    from tracker.io.recording import save_recording
+    from tracker.synthetic.simulate import simulate_recording
 
     files = [str(save_recording(simulate_recording("tiny", i, "small", 0), tmp_path / f"r{i}.npz"))
              for i in range(2)]  # fmt: skip

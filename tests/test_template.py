@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bonebench.errors import TemplateError
-from tracker.template import builtin_templates, load_template, template_from_dict
+from tracker.body.template import builtin_templates, load_template, template_from_dict
 
 
 def test_builtin_templates_are_the_four_bodies():
@@ -90,7 +90,7 @@ def test_sheep_manual_guess_is_visibly_off():
 def _tiny_dict():
     import tomllib
 
-    from tracker.template import TEMPLATE_DIR
+    from tracker.body.template import TEMPLATE_DIR
 
     return tomllib.loads((TEMPLATE_DIR / "tiny.toml").read_text())
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from tracker.template import Skeleton, builtin_templates, load_template
-from tracker.template_file import scale_template, write_template
+from tracker.body.template import Skeleton, builtin_templates, load_template
+from tracker.body.template_file import scale_template, write_template
 
 
 def assert_same_template(a, b):

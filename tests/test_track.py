@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from bonebench.cli import main
-from tracker.recording import Recording, save_recording
-from tracker.simulate import simulate_recording
-from tracker.track import TERMS, track
+from tracker.io.recording import Recording, save_recording
+from tracker.synthetic.simulate import simulate_recording
+from tracker.tracking.track import TERMS, track
 
 
 @pytest.fixture(scope="module")
@@ -141,7 +141,7 @@ def test_duplicated_points_are_tracked_through_and_raise_uo(tiny):
 
 
 def test_a_reflection_next_to_a_marker_does_not_steal_its_identity(tiny):
-    from tracker.evaluate import labeling_accuracy
+    from tracker.tracking.evaluate import labeling_accuracy
 
     def reflection(p, lab):
         real = np.flatnonzero(lab == 0)
@@ -191,7 +191,7 @@ def test_a_lost_marker_does_not_displace_a_pair_within_the_gate():
     # marker 0 is lost (its point is gone) and predicted 12 cm from marker 1's point; the
     # plain Hungarian method must pair both markers and pairs 0 with that point, 1 with a
     # point 6 cm off: both beyond the 5 cm gate, so nothing is labeled
-    from tracker.track import _gated_pairs
+    from tracker.tracking.track import _gated_pairs
 
     pred = np.array([[0.12, 0.0, 0.0], [0.0, 0.0, 0.0]])
     obs = np.array([[0.0, 0.0, 0.0], [-0.06, 0.0, 0.0], [3.0, 0.0, 0.0]])
@@ -258,9 +258,9 @@ def test_a_marker_still_in_its_own_bones_frame_stays_though_the_bone_beyond_is_u
 
 def test_start_fits_include_the_body_turned_half_way(human_recordings):
     # front and back are nearly alike to round cylinders: the tracker must get to try both
-    from tracker.initialize import _heading, fits
-    from tracker.model import SkeletonArrays
-    from tracker.track import TrackerSettings
+    from tracker.body.model import SkeletonArrays
+    from tracker.tracking.initialize import _heading, fits
+    from tracker.tracking.track import TrackerSettings
 
     rec = human_recordings[1]
     arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
@@ -274,9 +274,9 @@ def test_start_fits_include_the_body_turned_half_way(human_recordings):
 def test_a_start_fit_settled_too_high_is_found_again_lower(default_recording):
     # sheep recording 3's start: the fits from the headings sit 7.8 cm high with the hind
     # legs' points on the wrong side of their cylinders; 8 cm lower finds the true pose
-    from tracker.initialize import fits
-    from tracker.model import SkeletonArrays
-    from tracker.track import TrackerSettings
+    from tracker.body.model import SkeletonArrays
+    from tracker.tracking.initialize import fits
+    from tracker.tracking.track import TrackerSettings
 
     rec = default_recording("sheep", 3)
     t = rec.truth.manual_start_frame
@@ -288,9 +288,9 @@ def test_a_start_fit_settled_too_high_is_found_again_lower(default_recording):
 def test_a_restart_can_keep_the_pose_it_held(human_recordings):
     # the pose held so far competes with the fresh fits: given the true pose, the fit
     # starting from it is kept (it explains the cloud best) and stays near the truth
-    from tracker.initialize import fits
-    from tracker.model import SkeletonArrays
-    from tracker.track import TrackerSettings
+    from tracker.body.model import SkeletonArrays
+    from tracker.tracking.initialize import fits
+    from tracker.tracking.track import TrackerSettings
 
     rec = human_recordings[1]
     res = track(rec, rec.truth.skeleton())

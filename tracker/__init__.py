@@ -3,8 +3,8 @@
 The tracker knows nothing of benchmarks, optimizers or analysis.
 """
 
-from tracker.kinematics import Bones, forward_kinematics, identity_quaternions
-from tracker.template import Skeleton, Template, builtin_templates, load_template
+from tracker.body.kinematics import Bones, forward_kinematics, identity_quaternions
+from tracker.body.template import Skeleton, Template, builtin_templates, load_template
 
 __all__ = [
     "Bones",

@@ -3,7 +3,7 @@
 Plain array functions (no objects) so numba compiles them once and caches them on disk.
 Conventions: quaternions are (w, x, y, z), unit length expected (normalised here anyway);
 segment arrays are in topological order (a parent before its children), as
-:class:`tracker.template.Template` guarantees.
+:class:`tracker.body.template.Template` guarantees.
 """
 
 import numpy as np

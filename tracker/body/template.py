@@ -1,7 +1,7 @@
 """Skeleton templates: the tree of segments and how the bone parameter vector B maps onto it.
 
 A template is a TOML file (built-ins live in ``tracker/templates/``), or an Acclaim ASF skeleton
-imported by :func:`tracker.asf.read_asf`. Conventions:
+imported by :func:`tracker.body.asf.read_asf`. Conventions:
 
 * World frame: x forward, y left, z up, metres.
 * Every segment is one bone from its start joint to its end joint. A segment starts at
@@ -259,7 +259,7 @@ def builtin_templates() -> list[str]:
 
 def load_template(name_or_path: str | Path) -> Template:
     """Load and validate a template by built-in name (``"sheep"``) or by file path (``.toml``,
-    or ``.asf`` imported with the defaults of :func:`tracker.asf.read_asf`)."""
+    or ``.asf`` imported with the defaults of :func:`tracker.body.asf.read_asf`)."""
     path = Path(name_or_path)
     if not path.suffix and (TEMPLATE_DIR / f"{name_or_path}.toml").exists():
         path = TEMPLATE_DIR / f"{name_or_path}.toml"
@@ -269,7 +269,7 @@ def load_template(name_or_path: str | Path) -> Template:
             f"(built-ins: {', '.join(builtin_templates())})"
         )
     if path.suffix.lower() == ".asf":  # an Acclaim skeleton (CMU, HDM05), imported
-        from tracker.asf import read_asf
+        from tracker.body.asf import read_asf
 
         return read_asf(path)
     try:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tracker import kernels
-from tracker.template import Skeleton
+from tracker.body.template import Skeleton
 
 __all__ = ["Bones", "forward_kinematics", "identity_quaternions"]
 

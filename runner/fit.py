@@ -64,7 +64,7 @@ def standing_height(template) -> float:
     """Height of the template's reference pose from the sole to the top joint: the extent
     of its joints plus the muscle width of the lowest segment (the foot's half thickness).
     For the built-in male template this gives 1.738 m (its stature is 1.741 m)."""
-    from tracker.kinematics import forward_kinematics, identity_quaternions
+    from tracker.body.kinematics import forward_kinematics, identity_quaternions
 
     sk = template.skeleton()
     bones = forward_kinematics(sk, np.zeros(3), identity_quaternions(template.n_bodies))
@@ -89,7 +89,7 @@ def _scale(template, height, scale) -> float:
 
 def _template_ref(template: str) -> str:
     """A built-in template by name, a file by absolute path (runs may change directory)."""
-    from tracker.template import builtin_templates
+    from tracker.body.template import builtin_templates
 
     if template in builtin_templates():
         return template
@@ -119,7 +119,7 @@ def fit(
     from benchmarks import SkeletonBenchmark
     from runner import run_study
     from runner.study import RunSpec, Study
-    from tracker.template import load_template
+    from tracker.body.template import load_template
 
     out = Path(out)
     if not recordings:
@@ -213,8 +213,8 @@ def _check_observed(bench) -> None:
 def _finish(bench, result: dict, config: dict, validated: dict, out: Path, folder: Path):
     """Track every recording with the start template and the fit; write the files."""
     from analysis.look import draw_skeletons
-    from tracker.template_file import write_template
-    from tracker.track import track
+    from tracker.body.template_file import write_template
+    from tracker.tracking.track import track
 
     tpl = bench.template
     start_sk = tpl.skeleton()

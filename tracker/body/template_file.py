@@ -1,8 +1,8 @@
 """Write templates back to TOML, and scale them: a fitted skeleton becomes a template file.
 
 The optimizers find bone parameters B for a template; :func:`write_template` turns such a
-skeleton (or any :class:`~tracker.template.Template`) into a file that
-:func:`~tracker.template.load_template` reads back, so every command that takes
+skeleton (or any :class:`~tracker.body.template.Template`) into a file that
+:func:`~tracker.body.template.load_template` reads back, so every command that takes
 ``--template`` accepts it. The TOML is written by hand (the format is a handful of flat
 tables), and every float is written so that it loads back to the very same double:
 lengths and widths with ``repr``, limits as the degree value whose conversion gives the
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tracker.template import AXES, Skeleton, Template, template_from_dict
+from tracker.body.template import AXES, Skeleton, Template, template_from_dict
 
 __all__ = ["scale_template", "template_dict", "write_template", "write_toml"]
 
@@ -211,7 +211,7 @@ def write_toml(data: dict, header: str = "") -> str:
 
 def _source_name(source: str) -> str:
     """A built-in template by its place in the package, not by this machine's path."""
-    from tracker.template import TEMPLATE_DIR
+    from tracker.body.template import TEMPLATE_DIR
 
     path = Path(source)
     if path.parent.resolve() == TEMPLATE_DIR.resolve():
@@ -240,9 +240,9 @@ def write_template(
     template_from_dict(data, source=str(path))  # the loader's checks, before writing
     what = "the bone lengths and widths of a given skeleton of " if skeleton is not None else ""
     header = (
-        "Skeleton template written by bonebench (tracker.template_file.write_template)\n"
+        "Skeleton template written by bonebench (tracker.body.template_file.write_template)\n"
         f"from {what}template {template.name!r} ({_source_name(template.source)}).\n"
-        "Format: see tracker/template.py; limits in degrees."
+        "Format: see tracker/body/template.py; limits in degrees."
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(write_toml(data, header), encoding="utf-8")
@@ -273,6 +273,6 @@ def scale_template(template: Template, factor: float) -> Template:
         table = data.get("manual_guess", {}).get(kind)
         if isinstance(table, dict):
             data["manual_guess"][kind] = {g: float(v) * f for g, v in table.items()}
-    note = f"Scaled by {f!r} (tracker.template_file.scale_template)."
+    note = f"Scaled by {f!r} (tracker.body.template_file.scale_template)."
     data["description"] = f"{data['description']}\n{note}" if data["description"] else note
     return template_from_dict(data, source=template.source)

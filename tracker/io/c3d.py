@@ -1,7 +1,7 @@
 """Read labeled C3D motion-capture files as unlabeled recordings.
 
 The tracker must not see marker identities, so :func:`read_c3d` drops the labels into the
-hidden :class:`~tracker.recording.GroundTruth` and shuffles the points of every frame.
+hidden :class:`~tracker.io.recording.GroundTruth` and shuffles the points of every frame.
 
 ezc3d does not reject a truncated file: it silently returns the frames it could read (and
 rewrites the frame count to match). So the raw header is checked against the file size
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from bonebench.errors import RecordingError
-from tracker.recording import GroundTruth, Recording
+from tracker.io.recording import GroundTruth, Recording
 
 __all__ = ["UNIT_SCALE", "read_c3d"]
 

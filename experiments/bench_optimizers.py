@@ -32,7 +32,7 @@ TARGETS = {"spearmint": 2.0, "smac": 1.0, "tpe": 0.1}  # median ask, seconds (is
 
 def sheep_box() -> tuple[ConfigurationSpace, np.ndarray]:
     """The sheep benchmark's search box (0.5 to 2 times the template), without recordings."""
-    from tracker.template import load_template
+    from tracker.body.template import load_template
 
     t = load_template("sheep")
     d = np.asarray(t.default_parameters(), float)

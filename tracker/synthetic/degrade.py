@@ -8,7 +8,7 @@ they test the tracker. :func:`degrade` keeps the hidden ground truth consistent:
   keep -1, except that one lying exactly (1e-9 m) on a marker that an occlusion hides is
   hidden with it: it is that marker physically, a camera cannot see one and not the other;
 * ADDED ghosts get label -2, so scores can tell them from the file's own (every scorer in
-  :mod:`tracker.evaluate` treats any label < 0 as a non-marker).
+  :mod:`tracker.tracking.evaluate` treats any label < 0 as a non-marker).
 
 Occlusion: bursts of a random marker over a contiguous run of frames, 0.1 to 1 s long
 (log-uniform: short dropouts are the common case), placed until the share of the input's
@@ -34,8 +34,8 @@ import dataclasses
 import numpy as np
 
 from bonebench.errors import RecordingError
-from tracker.evaluate import COPY_TOL, copy_pairs
-from tracker.recording import Recording
+from tracker.io.recording import Recording
+from tracker.tracking.evaluate import COPY_TOL, copy_pairs
 
 __all__ = ["ADDED_GHOST", "GHOST_KINDS", "degrade"]
 

@@ -33,8 +33,8 @@ def bench_kinematics() -> dict:
     from scipy.spatial.transform import Rotation
 
     from tracker import kernels
-    from tracker.kinematics import forward_kinematics
-    from tracker.template import load_template
+    from tracker.body.kinematics import forward_kinematics
+    from tracker.body.template import load_template
 
     sk = load_template("sheep").skeleton()
     tpl = sk.template
@@ -67,7 +67,7 @@ def bench_kinematics() -> dict:
 
 def bench_simulate() -> dict:
     """Seconds to simulate one default-profile recording (about 20 s at 100 Hz) per body."""
-    from tracker.simulate import simulate_recording
+    from tracker.synthetic.simulate import simulate_recording
 
     out = {"benchmark": "simulate", "profile": "default"}
     for ds in ("sheep", "male"):
@@ -85,13 +85,13 @@ def _machine() -> dict:
 
 
 def bench_tracker() -> dict:
-    """Frames per second of :func:`tracker.track.track` on one core, after warm-up: the
+    """Frames per second of :func:`tracker.tracking.track.track` on one core, after warm-up: the
     sheep (20 segments, 40 markers) and the male human, default-profile recordings with
     default artifacts, ground-truth skeleton, every frame tracked from frame 0."""
     from threadpoolctl import threadpool_limits
 
-    from tracker.simulate import simulate_recording
-    from tracker.track import track
+    from tracker.synthetic.simulate import simulate_recording
+    from tracker.tracking.track import track
 
     out = {"benchmark": "tracker", "profile": "default", "paper_frames_per_s": "24 to 40"}
     with threadpool_limits(1):
@@ -114,8 +114,8 @@ def bench_loss(n_random: int = 500) -> dict:
     median random skeleton and the truth: alpha weights each term by the inverse of that
     gap (geometric mean over the bodies), so each term separates good from bad skeletons
     equally."""
-    from tracker.simulate import simulate_recording
-    from tracker.track import TERMS, track
+    from tracker.synthetic.simulate import simulate_recording
+    from tracker.tracking.track import TERMS, track
 
     out = {"benchmark": "loss", "random_skeletons": n_random, "profile": "small"}
     gaps = []
@@ -141,9 +141,9 @@ def bench_loss(n_random: int = 500) -> dict:
 
 
 def _labeling_row(job: tuple[str, int, int]) -> dict:
-    from tracker.export import marker_segments
-    from tracker.simulate import simulate_recording
-    from tracker.track import track
+    from tracker.io.export import marker_segments
+    from tracker.synthetic.simulate import simulate_recording
+    from tracker.tracking.track import track
 
     ds, index, seed = job
     rec = simulate_recording(ds, index, "default", seed)

@@ -1,10 +1,10 @@
 """The skeleton tracker for unlabeled markers, and the loss of a skeleton (Eq. 3, Eq. 4).
 
-For bone parameters B (a :class:`~tracker.template.Skeleton`) the tracker:
+For bone parameters B (a :class:`~tracker.body.template.Skeleton`) the tracker:
 
 1. fits the skeleton into the unlabeled cloud of the start frame and attaches every point
    that lies on a muscle cylinder to that segment as a marker (after Schubert et al. 2015;
-   :mod:`tracker.initialize`; the best fit turned half way competes with the fits from
+   :mod:`tracker.tracking.initialize`; the best fit turned half way competes with the fits from
    the best headings, since round cylinders hardly tell front from back);
 2. per frame (after Meyer et al. 2014): predicts every marker from the configuration
    extrapolated at constant velocity, associates observations to markers with the Hungarian
@@ -32,10 +32,10 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from tracker import kernels
-from tracker.initialize import initialize
-from tracker.model import SkeletonArrays
-from tracker.recording import Recording
-from tracker.template import Skeleton
+from tracker.body.model import SkeletonArrays
+from tracker.body.template import Skeleton
+from tracker.io.recording import Recording
+from tracker.tracking.initialize import initialize
 
 __all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
 
@@ -179,7 +179,7 @@ def track(
         restart_frames=state["restart_frames"],
     )
     if recording.truth is not None:
-        from tracker.evaluate import truth_metrics
+        from tracker.tracking.evaluate import truth_metrics
 
         result.truth = truth_metrics(recording, skeleton, result)
     return result

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from tracker.datasets import Artifacts
-from tracker.kinematics import forward_kinematics
-from tracker.motion import Motion, _smooth_noise
-from tracker.template import Skeleton, Template
+from tracker.body.kinematics import forward_kinematics
+from tracker.body.template import Skeleton, Template
+from tracker.synthetic.datasets import Artifacts
+from tracker.synthetic.motion import Motion, _smooth_noise
 
 __all__ = ["MarkerLayout", "marker_trajectories", "place_markers", "segment_frames"]
 

@@ -62,10 +62,10 @@ class GroundTruth:
     manual_start_frame: int | None = None
 
     def skeleton(self):
-        """The true :class:`tracker.template.Skeleton`, or None when it is unknown."""
+        """The true :class:`tracker.body.template.Skeleton`, or None when it is unknown."""
         if self.template is None or self.lengths is None:
             return None
-        from tracker.template import Skeleton, load_template
+        from tracker.body.template import Skeleton, load_template
 
         return Skeleton(load_template(self.template), self.lengths.copy(), self.widths.copy())
 
@@ -227,13 +227,13 @@ def load_recording(path: str | Path) -> Recording:
 
 
 def read_recording(path: str | Path, **kwargs) -> Recording:
-    """Read a recording by its suffix: ``.npz`` (ours) or ``.c3d`` (see :mod:`tracker.c3d`)."""
+    """Read a recording by its suffix: ``.npz`` (ours) or ``.c3d`` (see :mod:`tracker.io.c3d`)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".npz":
         return load_recording(path)
     if suffix == ".c3d":
-        from tracker.c3d import read_c3d
+        from tracker.io.c3d import read_c3d
 
         return read_c3d(path, **kwargs)
     raise RecordingError(f"{path}: unknown recording type {suffix!r} (expected .npz or .c3d)")

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from tracker import kernels
-from tracker.kinematics import identity_quaternions
-from tracker.model import SkeletonArrays
+from tracker.body.kinematics import identity_quaternions
+from tracker.body.model import SkeletonArrays
 
 __all__ = ["fits", "initialize"]
 

@@ -1,8 +1,9 @@
 """Validation on the real labeled C3D files: strip labels, degrade, track, score.
 
-For each file: :func:`tracker.c3d.read_c3d` (labels hidden, frames shuffled),
-:func:`tracker.degrade.degrade` (occlusion bursts, added ghosts), :func:`tracker.track.track`
-with a given skeleton, then the scores of :mod:`tracker.evaluate` that need no true
+For each file: :func:`tracker.io.c3d.read_c3d` (labels hidden, frames shuffled),
+:func:`tracker.synthetic.degrade.degrade` (occlusion bursts, added ghosts),
+:func:`tracker.tracking.track.track` with a given skeleton, then the scores of
+:mod:`tracker.tracking.evaluate` that need no true
 skeleton. The bars of the issue (purity >= 95%, no lost track, the HDM05 ghosts unlabeled
 in >= 95% of frames) are checked by :func:`bars`.
 """
@@ -15,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from tracker import evaluate as ev
-from tracker.c3d import UNIT_SCALE, read_c3d
-from tracker.degrade import ADDED_GHOST, degrade
-from tracker.template import Skeleton
-from tracker.track import track
+from tracker.body.template import Skeleton
+from tracker.io.c3d import UNIT_SCALE, read_c3d
+from tracker.synthetic.degrade import ADDED_GHOST, degrade
+from tracker.tracking import evaluate as ev
+from tracker.tracking.track import track
 
 __all__ = [
     "REAL_DIR",
@@ -85,7 +86,7 @@ def validate_real(
     ``skeleton_for``: one skeleton for all files, or a mapping / function from file stem
     to skeleton; by default the built-in ``human_male`` template."""
     if skeleton_for is None:
-        from tracker.template import load_template
+        from tracker.body.template import load_template
 
         skeleton_for = load_template("human_male").skeleton()
     rows = []

@@ -1,9 +1,9 @@
 """Synthetic motion-capture recordings with a known ground truth (``bonebench simulate``).
 
 One recording = a subject skeleton (the template scaled per parameter group by a fixed
-individual factor), procedural motion (:mod:`tracker.motion`), skin markers with
-soft-tissue artifact and drift (:mod:`tracker.markers`), camera occlusion and dropouts
-(:mod:`tracker.occlusion`), ghosts and measurement noise; each frame is then shuffled so
+individual factor), procedural motion (:mod:`tracker.synthetic.motion`), skin markers with
+soft-tissue artifact and drift (:mod:`tracker.synthetic.markers`), camera occlusion and dropouts
+(:mod:`tracker.synthetic.occlusion`), ghosts and measurement noise; each frame is then shuffled so
 order carries no identity. Everything is drawn from one seed: the same seed gives the same
 file, bit for bit.
 """
@@ -17,12 +17,19 @@ from pathlib import Path
 
 import numpy as np
 
-from tracker.datasets import ARTIFACTS, DATASETS, PROFILES, TINY_DURATION, Artifacts, Dataset
-from tracker.markers import marker_trajectories, place_markers
-from tracker.motion import simulate_motion
-from tracker.occlusion import camera_rig, dropout_mask, visibility
-from tracker.recording import GroundTruth, Recording, save_recording
-from tracker.template import Skeleton, load_template
+from tracker.body.template import Skeleton, load_template
+from tracker.io.recording import GroundTruth, Recording, save_recording
+from tracker.synthetic.datasets import (
+    ARTIFACTS,
+    DATASETS,
+    PROFILES,
+    TINY_DURATION,
+    Artifacts,
+    Dataset,
+)
+from tracker.synthetic.markers import marker_trajectories, place_markers
+from tracker.synthetic.motion import simulate_motion
+from tracker.synthetic.occlusion import camera_rig, dropout_mask, visibility
 
 SIMULATOR_VERSION = 4  # 4: the sheep's trunk bends into a turn smoothly
 MANUAL_VISIBLE_SHARE = 0.9  # the "manual" start: first frame with 0.5 s this well visible

@@ -16,8 +16,8 @@ import numpy as np
 from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
-from tracker.kinematics import forward_kinematics
-from tracker.template import Skeleton
+from tracker.body.kinematics import forward_kinematics
+from tracker.body.template import Skeleton
 
 __all__ = ["Motion", "simulate_motion"]
 

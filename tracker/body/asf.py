@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from bonebench.errors import TemplateError
-from tracker.template import Template, template_from_dict
+from tracker.body.template import Template, template_from_dict
 
 __all__ = ["AsfBone", "AsfFile", "parse_asf", "read_asf"]
 
@@ -443,7 +443,7 @@ def read_asf(
     lock: float = LOCK_DEG,
     name: str | None = None,
 ) -> Template:
-    """Import the ASF at ``path`` as a validated :class:`~tracker.template.Template`.
+    """Import the ASF at ``path`` as a validated :class:`~tracker.body.template.Template`.
 
     ``widths`` maps bone names or name keywords to muscle widths in metres (before the
     built-in keyword table); every segment gets ``markers_per_segment`` simulator markers;
@@ -488,7 +488,7 @@ def read_asf(
             }
         segments.append(entry)
     notes = [
-        f"Imported by tracker.asf.read_asf from the Acclaim skeleton file {Path(where).name}"
+        f"Imported by tracker.body.asf.read_asf from the Acclaim skeleton file {Path(where).name}"
         f" (:name {asf.name or '-'}, :version {asf.version or '-'}); {float(scale)!r} m per"
         f" file unit; bonebench axes = ASF {AXES_PRESETS.get(axes.lower(), axes)}; widths"
         " by bone-name keyword.",

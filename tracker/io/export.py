@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from tracker.evaluate import joint_positions
-from tracker.recording import Recording
-from tracker.template import Skeleton
+from tracker.body.template import Skeleton
+from tracker.io.recording import Recording
+from tracker.tracking.evaluate import joint_positions
 
 __all__ = ["bvh_parents", "marker_names", "marker_segments", "write_bvh", "write_labeled_c3d"]
 
@@ -33,7 +33,7 @@ def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[in
     attaches with, markers near a joint were often named for the bone across it (README,
     "Commands", on ``--out labeled.c3d``)."""
     from tracker import kernels
-    from tracker.model import SkeletonArrays
+    from tracker.body.model import SkeletonArrays
 
     arr = SkeletonArrays.from_skeleton(skeleton)
     ns, nb = arr.n_segments, arr.n_bodies

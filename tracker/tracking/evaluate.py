@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracker.kinematics import forward_kinematics
+from tracker.body.kinematics import forward_kinematics
 
 __all__ = [
     "COPY_TOL",
@@ -75,7 +75,7 @@ def truth_metrics(recording, skeleton, result) -> dict:
 
 # Scores for real recordings, where the true skeleton is unknown but the labels are.
 # Any true label < 0 is a non-marker (-1: a ghost of the file or simulator, -2: a ghost
-# added by tracker.degrade). A non-marker observation lying within COPY_TOL of a true
+# added by tracker.synthetic.degrade). A non-marker observation lying within COPY_TOL of a true
 # marker's observation in the same frame is an exact copy of that marker (the HDM05 file's
 # *0, *1, *2): physically it IS that marker, and which of the two identical rows carries
 # the label is arbitrary once a frame is shuffled.
@@ -158,7 +158,7 @@ def copy_unlabeled_share(true_labels, identities, points, offsets) -> float:
 
 def ghost_unlabeled_share(true_labels, identities, label: int = -2) -> float:
     """Share of the observations whose true label is ``label`` (by default the ghosts added
-    by :func:`tracker.degrade.degrade`) left unlabeled. NaN when there are none."""
+    by :func:`tracker.synthetic.degrade.degrade`) left unlabeled. NaN when there are none."""
     rows = np.asarray(true_labels) == label
     return float(np.mean(np.asarray(identities)[rows] < 0)) if rows.any() else float("nan")
 

@@ -100,7 +100,7 @@ def _bones(truth, t: int):
     skeleton = truth.skeleton()
     if skeleton is None:
         return None
-    from tracker.kinematics import forward_kinematics
+    from tracker.body.kinematics import forward_kinematics
 
     b = forward_kinematics(skeleton, truth.root[t], truth.quaternions[t])
     return b.start, b.end, skeleton.widths

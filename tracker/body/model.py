@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tracker.template import Skeleton
+from tracker.body.template import Skeleton
 
 __all__ = ["SkeletonArrays"]
 

@@ -1,0 +1,2 @@
+"""File formats: recordings (.npz, .c3d) in, labeled markers (.c3d), motion (.bvh) and
+pictures out."""
