@@ -46,7 +46,7 @@ def test_written_file_says_who_wrote_it_and_from_what(tmp_path):
 
 def test_header_names_a_builtin_template_without_this_machines_path(tmp_path):
     head = write_template(load_template("tiny"), tmp_path / "a.toml").read_text().splitlines()
-    assert "built in, tracker/templates/tiny.toml" in head[1] and "/work" not in head[1]
+    assert "built in, tracker/body/templates/tiny.toml" in head[1] and "/work" not in head[1]
     second = write_template(load_template(tmp_path / "a.toml"), tmp_path / "b.toml")
     assert str(tmp_path / "a.toml") in second.read_text().splitlines()[1]  # a user's file
 

@@ -215,7 +215,7 @@ def _source_name(source: str) -> str:
 
     path = Path(source)
     if path.parent.resolve() == TEMPLATE_DIR.resolve():
-        return f"built in, tracker/templates/{path.name}"
+        return f"built in, tracker/body/templates/{path.name}"
     return source
 
 
