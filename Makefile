@@ -1,4 +1,5 @@
 # bonebench: every target sets up .venv from nothing first (python3 -m venv + pip install).
+# (compat mode: the project root on sys.path, so PYTHONPATH=<another checkout> runs that checkout)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 BIN    := $(VENV)/bin
@@ -9,7 +10,7 @@ STUDY  ?= default
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test]"
+	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test]" --config-settings editable_mode=compat
 	touch $(STAMP)
 
 install: $(STAMP)
