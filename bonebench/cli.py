@@ -120,7 +120,14 @@ def _bench(args) -> int:
     else:
         from experiments.bench_tracker import run_benchmark
 
-    _print(run_benchmark(args.what), args.json)
+    options = {"bodies": tuple(args.body) if args.body else None, "profile": args.profile,
+               "n_box": args.skeletons, "study": args.study}  # fmt: skip
+    given = {k: v for k, v in options.items() if v is not None}
+    if given and args.what != "tracker":
+        flags = ", ".join(f"--{k}" for k in ("body", "profile", "skeletons", "study")
+                          if getattr(args, k) is not None)  # fmt: skip
+        raise ValueError(f"bench {args.what} takes no {flags}")
+    _print(run_benchmark(args.what, **given), args.json)
     return 0
 
 
@@ -259,6 +266,14 @@ def build_parser() -> argparse.ArgumentParser:
         "what", choices=["kinematics", "simulate", "tracker", "loss", "labeling", "optimizers"]
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--body", action="append", default=None,
+                   help="tracker: a body to measure (repeatable; default all three)")  # fmt: skip
+    p.add_argument("--profile", default=None, help="tracker: recordings' profile (study)")
+    p.add_argument("--skeletons", type=int, default=None,
+                   help="tracker: search-box skeletons per body (default 50)")  # fmt: skip
+    p.add_argument("--study", default=None,
+                   help="tracker: a finished study's results folder; its incumbents are "
+                   "tracked too")  # fmt: skip
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("run", help="run a study (resumes; local pool or a Dask cluster)")

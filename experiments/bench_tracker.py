@@ -84,26 +84,135 @@ def _machine() -> dict:
     }
 
 
-def bench_tracker() -> dict:
-    """Frames per second of :func:`tracker.tracking.track.track` on one core, after warm-up: the
-    sheep (20 segments, 40 markers) and the male human, default-profile recordings with
-    default artifacts, ground-truth skeleton, every frame tracked from frame 0."""
-    from threadpoolctl import threadpool_limits
+def _box_skeletons(template, n: int, seed: int = 0) -> list:
+    """``n`` skeletons drawn uniformly from the benchmark's search box (0.5 to 2 times the
+    template's value of every parameter, paper VI-A): what an optimizer's early trials
+    look like, and most of what a study tracks."""
+    rng = np.random.default_rng(seed)
+    b0 = template.default_parameters()
+    return [template.skeleton(b0 * rng.uniform(0.5, 2.0, b0.size)) for _ in range(n)]
 
-    from tracker.synthetic.simulate import simulate_recording
+
+def _incumbents(results, dataset: str, template) -> list:
+    """The final incumbents of every finished run of ``dataset`` in a study's results."""
+    import json
+    from pathlib import Path
+
+    out = []
+    for path in sorted(Path(results).glob("*/*/*/result.json")):
+        run = json.loads((path.parent / "run.json").read_text())
+        inc = json.loads(path.read_text()).get("incumbent")
+        if run["spec"]["dataset"] != dataset or not inc:
+            continue
+        out.append(template.skeleton([inc[n] for n in template.parameter_names]))
+    return out
+
+
+def _fps(recordings, skeletons) -> dict:
+    """Frames per CPU-second over tracking skeleton i on recording i mod n, each from the
+    recording's manual start (what a benchmark evaluation does), and the restarts."""
     from tracker.tracking.track import track
 
-    out = {"benchmark": "tracker", "profile": "default", "paper_frames_per_s": "24 to 40"}
+    frames = cpu = restarts = 0
+    for i, sk in enumerate(skeletons):
+        r = track(recordings[i % len(recordings)], sk)
+        frames, cpu, restarts = (
+            frames + r.frames_tracked,
+            cpu + r.cpu_time,
+            restarts + r.reinitializations,
+        )
+    return {"fps": round(frames / cpu), "frames": frames, "restarts": restarts}
+
+
+def _time_shares(recording, skeletons) -> dict:
+    """Where tracking spends its time, as shares of the whole, from a deterministic profile
+    (cProfile) of tracking ``skeletons``: start fits and restarts, association (prediction
+    and the Hungarian method), the compiled per-frame update (pose solves, limb pulls,
+    marker bookkeeping, scoring) and everything else in Python between compiled calls.
+    Profiling slows Python more than compiled code, so the Python share is an upper bound."""
+    import cProfile
+    import pstats
+
+    from tracker.tracking.track import track
+
+    prof = cProfile.Profile()
+    prof.enable()
+    for sk in skeletons:
+        track(recording, sk)
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    total = sum(tt for (_, _, tt, _, _) in stats.values())  # own time of every function
+
+    def cum(name: str) -> float:
+        return sum(ct for (f, _, fn), (_, _, _, ct, _) in stats.items() if fn == name)
+
+    shares = {
+        "start_fits": cum("fits"),
+        "association": cum("predict_frame") + cum("_associate"),
+        "frame_update": cum("finish_frame"),
+    }
+    shares["python_other"] = max(0.0, total - sum(shares.values()))
+    return {k: round(v / total, 3) for k, v in shares.items()}
+
+
+def bench_tracker(
+    bodies=("sheep", "female", "male"),
+    profile: str = "study",
+    n_box: int = 50,
+    study: str | None = None,
+) -> dict:
+    """Frames per second of :func:`tracker.tracking.track.track` on one core, after warm-up,
+    for what a study pays: per body, the profile's recordings tracked from their manual
+    start with (a) the true skeleton (``<body>.truth_fps``), (b) ``n_box`` seeded skeletons
+    drawn uniformly from the search box (``<body>.box_fps``) and (c) the incumbents of a
+    finished study's results folder if one is given (``<body>.incumbent_fps``). Also the
+    time shares of tracking the box skeletons, the ground truth's frames/s on the first
+    default-profile recording from frame 0 (``<body>.truth_fps_default_from_0``: long
+    tracking without the start fit's fixed cost) and the process's peak memory."""
+    import resource
+    import tracemalloc
+
+    from threadpoolctl import threadpool_limits
+
+    from tracker.synthetic.simulate import PROFILES, simulate_recording
+    from tracker.tracking.track import track
+
+    out = {"benchmark": "tracker", "profile": profile, "box_skeletons": n_box,
+           "paper_frames_per_s": "24 to 40"}  # fmt: skip
     with threadpool_limits(1):
-        for ds in ("sheep", "male"):
-            rec = simulate_recording(ds, 0, "default", 0)
-            sk = rec.truth.skeleton()
-            track(rec, sk, start_frame=0)  # warm-up: compilation
-            runs = [track(rec, sk, start_frame=0) for _ in range(3)]
-            cpu = float(np.median([r.cpu_time for r in runs]))
-            out[f"{ds}_frames"] = rec.n_frames
-            out[f"{ds}_frames_per_s"] = round(rec.n_frames / cpu)
-            out[f"{ds}_labeling_accuracy"] = round(runs[0].truth["labeling_accuracy"], 4)
+        for ds in bodies:
+            recs = [
+                simulate_recording(ds, i, profile, 0)
+                for i in range(PROFILES[profile].recordings[ds])
+            ]
+            truth = recs[0].truth.skeleton()
+            track(recs[0], truth)  # warm-up: compilation
+            row = {"truth_fps": _fps(recs, [truth] * (2 * len(recs)))["fps"]}
+            box = _fps(recs, _box_skeletons(truth.template, n_box))
+            row |= {
+                "box_fps": box["fps"],
+                "box_restarts_per_track": round(box["restarts"] / n_box, 2),
+            }
+            if study is not None:
+                inc = _incumbents(study, ds, truth.template)
+                if inc:
+                    row["incumbent_fps"] = _fps(recs, inc)["fps"]
+                    row["incumbents"] = len(inc)
+            row["box_time_shares"] = _time_shares(
+                recs[0], _box_skeletons(truth.template, 10, seed=1)
+            )
+            long = simulate_recording(ds, 0, "default", 0)
+            track(long, truth, start_frame=0)
+            cpu = np.median(
+                [track(long, long.truth.skeleton(), start_frame=0).cpu_time for _ in range(3)]
+            )
+            row["truth_fps_default_from_0"] = round(long.n_frames / cpu)
+            tracemalloc.start()
+            track(long, long.truth.skeleton(), start_frame=0)
+            row["track_peak_alloc_mb"] = round(tracemalloc.get_traced_memory()[1] / 2**20, 1)
+            tracemalloc.stop()
+            out[ds] = row
+    out["peak_rss_mb"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
     return {**out, **_machine()}
 
 
@@ -215,7 +324,8 @@ BENCHMARKS = {
 }
 
 
-def run_benchmark(name: str) -> dict:
+def run_benchmark(name: str, **options) -> dict:
+    """Run benchmark ``name``; ``options`` go to it (None values are left at defaults)."""
     if name not in BENCHMARKS:
         raise ValueError(f"unknown benchmark {name!r}; known: {', '.join(BENCHMARKS)}")
-    return BENCHMARKS[name]()
+    return BENCHMARKS[name](**{k: v for k, v in options.items() if v is not None})
