@@ -1,8 +1,7 @@
 """Skeleton templates: the tree of segments and how the bone parameter vector B maps onto it.
 
 A template is a TOML file (built-ins live in ``tracker/body/templates/``), or an Acclaim ASF
-skeleton
-imported by :func:`tracker.body.asf.read_asf`. Conventions:
+skeleton imported by :func:`tracker.body.asf.read_asf`. Conventions:
 
 * World frame: x forward, y left, z up, metres.
 * Every segment is one bone from its start joint to its end joint. A segment starts at
