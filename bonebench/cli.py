@@ -115,19 +115,32 @@ def _read_params(path, template):
 
 
 def _bench(args) -> int:
+    takes = {"tracker": {"body", "profile", "skeletons", "study"},
+             "landscape": {"body", "profile", "dirs", "oracle", "seed"}}  # fmt: skip
+    given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "oracle", "seed")
+             if getattr(args, k) not in (None, False)}  # fmt: skip
+    wrong = sorted(given - takes.get(args.what, set()))
+    if wrong:
+        raise ValueError(f"bench {args.what} takes no {', '.join('--' + k for k in wrong)}")
+    bodies = tuple(args.body) if args.body else None
+    if args.what == "landscape":
+        from experiments.landscape import landscape
+
+        options = {"bodies": bodies, "profile": args.profile, "n_dirs": args.dirs,
+                   "seed": args.seed, "oracle": args.oracle}  # fmt: skip
+        options = {k: v for k, v in options.items() if v is not None}
+        out = landscape(**options, progress=not args.json)
+        if args.json:
+            print(json.dumps(out))
+        return 0
     if args.what == "optimizers":
         from experiments.bench_optimizers import run_benchmark
     else:
         from experiments.bench_tracker import run_benchmark
-
-    options = {"bodies": tuple(args.body) if args.body else None, "profile": args.profile,
-               "n_box": args.skeletons, "study": args.study}  # fmt: skip
-    given = {k: v for k, v in options.items() if v is not None}
-    if given and args.what != "tracker":
-        flags = ", ".join(f"--{k}" for k in ("body", "profile", "skeletons", "study")
-                          if getattr(args, k) is not None)  # fmt: skip
-        raise ValueError(f"bench {args.what} takes no {flags}")
-    _print(run_benchmark(args.what, **given), args.json)
+    options = {"bodies": bodies, "profile": args.profile, "n_box": args.skeletons,
+               "study": args.study}  # fmt: skip
+    options = {k: v for k, v in options.items() if v is not None}
+    _print(run_benchmark(args.what, **options), args.json)
     return 0
 
 
@@ -263,17 +276,34 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
     p.add_argument(
-        "what", choices=["kinematics", "simulate", "tracker", "loss", "labeling", "optimizers"]
+        "what",
+        choices=[
+            "kinematics",
+            "simulate",
+            "tracker",
+            "loss",
+            "labeling",
+            "landscape",
+            "optimizers",
+        ],
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--body", action="append", default=None,
-                   help="tracker: a body to measure (repeatable; default all three)")  # fmt: skip
-    p.add_argument("--profile", default=None, help="tracker: recordings' profile (study)")
+                   help="tracker, landscape: a body (repeatable; default all three)")  # fmt: skip
+    p.add_argument(
+        "--profile", default=None, help="tracker, landscape: recordings' profile (study)"
+    )
     p.add_argument("--skeletons", type=int, default=None,
                    help="tracker: search-box skeletons per body (default 50)")  # fmt: skip
     p.add_argument("--study", default=None,
                    help="tracker: a finished study's results folder; its incumbents are "
                    "tracked too")  # fmt: skip
+    p.add_argument("--dirs", type=int, default=None,
+                   help="landscape: random directions per radius (default 20)")  # fmt: skip
+    p.add_argument("--seed", type=int, default=None,
+                   help="landscape: simulation and direction seed (default 0)")  # fmt: skip
+    p.add_argument("--oracle", action="store_true",
+                   help="landscape: track with the true association (the floor)")  # fmt: skip
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("run", help="run a study (resumes; local pool or a Dask cluster)")
