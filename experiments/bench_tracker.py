@@ -32,9 +32,9 @@ def bench_kinematics() -> dict:
     the tracker's inner loop, and a batch of frames, as in the simulator."""
     from scipy.spatial.transform import Rotation
 
-    from tracker import kernels
     from tracker.body.kinematics import forward_kinematics
     from tracker.body.template import load_template
+    from tracker.kernels.kinematics import forward_kinematics as fk_kernel
 
     sk = load_template("sheep").skeleton()
     tpl = sk.template
@@ -50,7 +50,7 @@ def bench_kinematics() -> dict:
 
     def per_frame():
         for t in range(n):
-            kernels.forward_kinematics(root[t], q[t], parent, body, bones, rot, start, end)
+            fk_kernel(root[t], q[t], parent, body, bones, rot, start, end)
 
     single = _median_time(per_frame, 5)
     batch = _median_time(lambda: forward_kinematics(sk, root, q), 5)

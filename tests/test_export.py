@@ -88,24 +88,24 @@ def test_a_point_below_a_knee_is_on_the_shank_not_on_the_thighs_cap():
     has 2.5 cm off the shank's side) is 0.8 cm from the thigh's capsule cap, so the
     capsule names it for the thigh; past the thigh's end it is 3.4 cm from the rim, so
     the side names it for the shank."""
-    from tracker import kernels
+    from tracker.kernels.geometry import best_surface, nearest_side
 
     start = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
     end = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -0.5]])
     widths = np.array([0.08, 0.04])
     z = np.array([0.065, 0.0, -0.03])
-    assert kernels.best_surface(z, start, end, widths)[0] == 0
-    assert kernels.nearest_side(z, start, end, widths) == 1
-    assert kernels.nearest_side(np.array([0.08, 0.0, 0.5]), start, end, widths) == 0
-    assert kernels.nearest_side(np.array([0.04, 0.0, -0.4]), start, end, widths) == 1
+    assert best_surface(z, start, end, widths)[0] == 0
+    assert nearest_side(z, start, end, widths) == 1
+    assert nearest_side(np.array([0.08, 0.0, 0.5]), start, end, widths) == 0
+    assert nearest_side(np.array([0.04, 0.0, -0.4]), start, end, widths) == 1
 
 
 def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recording):
     """The sheep's markers near joints (default recording 1, ground truth tracked): the
     export's names are right for more labeled observations than naming by the capsule
     distance the tracker uses (measured 0.924 against 0.859)."""
-    from tracker import kernels
     from tracker.body.model import SkeletonArrays
+    from tracker.kernels.geometry import best_surface
     from tracker.tracking.track import track
 
     rec = default_recording("sheep", 1)
@@ -119,7 +119,7 @@ def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recordin
         b = forward_kinematics(skeleton, result.root[t], result.quaternions[t])
         for k in range(rec.offsets[t], rec.offsets[t + 1]):
             if result.identities[k] >= 0:
-                s, _ = kernels.best_surface(rec.points[k], b.start, b.end, arr.widths)
+                s, _ = best_surface(rec.points[k], b.start, b.end, arr.widths)
                 votes.setdefault(int(result.identities[k]), []).append(s)
     by_capsule = {i: int(np.bincount(v).argmax()) for i, v in votes.items()}
     lab = (result.identities >= 0) & (rec.truth.labels >= 0) & (frames >= result.start_frame)

@@ -4,9 +4,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from tracker import kernels
 from tracker.body.model import SkeletonArrays
 from tracker.body.template import load_template
+from tracker.kernels.kinematics import apply_increment, forward_kinematics, marker_positions
+from tracker.kernels.pose import solve_pose
+from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
+from tracker.kernels.solve import limit_cost, marker_normal_equations, tree_cholesky_solve
 
 EPS = 1e-6
 
@@ -24,14 +27,14 @@ def _setup(seed=0, name="sheep"):
 def _fk(arr, root, quats):
     nb, ns = arr.n_bodies, arr.n_segments
     rot, start, end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
-    kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
+    forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
     return rot, start, end
 
 
 def _moved(arr, root, quats, dx):
     root, quats = root.copy(), quats.copy()
     rot, _, _ = _fk(arr, root, quats)
-    kernels.apply_increment(root, quats, rot, arr.body_parent, dx, 1.0)
+    apply_increment(root, quats, rot, arr.body_parent, dx, 1.0)
     return root, quats
 
 
@@ -44,7 +47,7 @@ def _markers(arr, rng, n=30):
 def _residuals(arr, root, quats, seg, off, z):
     rot, start, _ = _fk(arr, root, quats)
     p = np.empty((len(seg), 3))
-    kernels.marker_positions(start, rot, arr.body, seg, off, p)
+    marker_positions(start, rot, arr.body, seg, off, p)
     return (p - z).ravel()
 
 
@@ -66,7 +69,7 @@ def test_marker_jacobian_matches_finite_differences():
     pairs = np.arange(len(seg), dtype=np.int64)
     rot, start, _ = _fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
-    kernels.marker_normal_equations(
+    marker_normal_equations(
         root, start, rot, arr.body, arr.body_seg, arr.anc, seg, off, pairs, z, 0.0, h, g
     )
     jac = _numeric_jacobian(
@@ -86,12 +89,12 @@ def test_joint_limit_jacobian_matches_finite_differences():
         r2, q2 = _moved(arr, root, quats, dx)
         out = np.empty((arr.n_bodies - 1, 3))
         for b in range(1, arr.n_bodies):
-            kernels.quat_log(q2[b], out[b - 1])
+            quat_log(q2[b], out[b - 1])
         return np.sqrt(w) * out.ravel()
 
     rot, _, _ = _fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
-    cost = kernels.limit_cost(quats, rot, arr.body_parent, limits, w, h, g, True)
+    cost = limit_cost(quats, rot, arr.body_parent, limits, w, h, g, True)
     jac = _numeric_jacobian(residual, arr.dof)
     r = residual(np.zeros(arr.dof))
     assert cost == pytest.approx(r @ r)
@@ -103,7 +106,7 @@ def test_left_jacobian_inverse_matches_finite_differences():
     rng = np.random.default_rng(2)
     for phi in [rng.normal(0, 1, 3), np.array([1e-6, 0, 2e-6]), np.array([0, 2.9, 0.1])]:
         jl = np.empty((3, 3))
-        kernels.left_jacobian_inverse(phi, jl)
+        left_jacobian_inverse(phi, jl)
         qphi = Rotation.from_rotvec(phi)
 
         def log_of(u, qphi=qphi):
@@ -119,7 +122,7 @@ def test_pose_solve_recovers_a_known_pose():
     off = rng.normal(0, 0.08, (len(seg), 3))
     rot, start, _ = _fk(arr, root, quats)
     z = np.empty((len(seg), 3))
-    kernels.marker_positions(start, rot, arr.body, seg, off, z)
+    marker_positions(start, rot, arr.body, seg, off, z)
     noisy_root = root + 0.01
     noisy_q = Rotation.from_rotvec(
         Rotation.from_quat(quats, scalar_first=True).as_rotvec()
@@ -128,7 +131,7 @@ def test_pose_solve_recovers_a_known_pose():
     free = np.full_like(arr.limits, 0.0)
     free[:, :, 0], free[:, :, 1] = -10, 10
     rot2, start2, end2 = np.empty_like(rot), np.empty_like(start), np.empty_like(start)
-    cost = kernels.solve_pose(
+    cost = solve_pose(
         noisy_root,
         noisy_q,
         arr.parent,
@@ -160,12 +163,12 @@ def test_tree_cholesky_solves_like_a_dense_solver():
     z = rng.normal(0, 0.5, (len(seg), 3))
     rot, start, _ = _fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
-    kernels.marker_normal_equations(
+    marker_normal_equations(
         root, start, rot, arr.body, arr.body_seg, arr.anc, seg, off,
         np.arange(len(seg), dtype=np.int64), z, 0.0, h, g,
     )  # fmt: skip
     h += 1e-3 * np.eye(arr.dof)
     expect = np.linalg.solve(h, g)
     out = np.empty(arr.dof)
-    kernels.tree_cholesky_solve(h.copy(), g.copy(), arr.anc, out)
+    tree_cholesky_solve(h.copy(), g.copy(), arr.anc, out)
     np.testing.assert_allclose(out, expect, rtol=1e-8, atol=1e-10)

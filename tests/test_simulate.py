@@ -5,9 +5,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bonebench.cli import main
-from tracker import kernels
 from tracker.body.kinematics import forward_kinematics
 from tracker.io.recording import load_recording, save_recording
+from tracker.kernels.geometry import point_segment_distance
 from tracker.synthetic.datasets import ARTIFACTS, DATASETS, PROFILES
 from tracker.synthetic.simulate import simulate_dataset, simulate_recording
 
@@ -68,9 +68,7 @@ def test_observations_sit_on_their_bones_cylinder(sheep_recording):
     seg = rec.truth.marker_segment[rec.truth.labels[ok]]
     dist = np.array(
         [
-            kernels.point_segment_distance(
-                rec.points[i], bones.start[frame[i], s], bones.end[frame[i], s]
-            )
+            point_segment_distance(rec.points[i], bones.start[frame[i], s], bones.end[frame[i], s])
             for i, s in zip(ok, seg, strict=True)
         ]
     )
@@ -89,7 +87,7 @@ def test_with_artifacts_off_every_marker_is_seen_exactly_on_the_skin():
     t = 100
     for p, lab in zip(rec.frame(t), rec.frame_labels(t), strict=True):
         s = rec.truth.marker_segment[lab]
-        d = kernels.point_segment_distance(p, bones.start[t, s], bones.end[t, s])
+        d = point_segment_distance(p, bones.start[t, s], bones.end[t, s])
         assert d == pytest.approx(sk.widths[s], abs=1e-9)
 
 

@@ -31,7 +31,7 @@ def _with_frames(rec, edit):
 
 # Measured (simulator version 4, benchmark version 6): labeling accuracy where it misses
 # 98%. None does: sheep recording 0, 97.96% with version 5, reaches 98.10% since a marker
-# can move to a bone no marker holds (tracker.kernels.moves_with_neighbour).
+# can move to a bone no marker holds (tracker.kernels.markers.moves_with_neighbour).
 LABELING_MISSED: dict[tuple[str, int], str] = {}
 
 
@@ -205,7 +205,9 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
     returns the frame it moves to the metatarsus, or None. With ``metatarsus_seen`` False
     no marker holds the metatarsus: the tracker keeps it in its start pose while the true
     one flexes."""
-    from tracker.kernels import _local, moves_with_neighbour, quat_to_matrix
+    from tracker.kernels.kinematics import to_local
+    from tracker.kernels.markers import moves_with_neighbour
+    from tracker.kernels.quaternion import quat_to_matrix
 
     parent, body = np.array([-1, 0]), np.array([0, 1])
     widths = np.array([0.05, 0.025])
@@ -225,7 +227,7 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
             rot[1] = true_metatarsus
         end[0], end[1] = hock, hock + rot[1] @ np.array([0.0, 0.0, -0.15])
         z = hock + (true_metatarsus if moves_with_metatarsus else rot[0]) @ on_metatarsus
-        _local(z, start[0], rot[0], local)
+        to_local(z, start[0], rot[0], local)
         off = local.copy() if off is None else off
         if moves_with_neighbour(
             0, z, local, 0, parent, body, bones, start, end, rot, widths, off[None], nb, nb_off,

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tracker import kernels
 from tracker.body.template import Skeleton
+from tracker.kernels.kinematics import forward_kinematics as fk_frame
+from tracker.kernels.kinematics import forward_kinematics_batch as fk_batch
 
 __all__ = ["Bones", "forward_kinematics", "identity_quaternions"]
 
@@ -57,6 +58,6 @@ def forward_kinematics(skeleton: Skeleton, root, quaternions) -> Bones:
     rot = np.empty((*lead, tpl.n_bodies, 3, 3))
     start = np.empty((*lead, tpl.n_segments, 3))
     end = np.empty_like(start)
-    kernel = kernels.forward_kinematics_batch if batch else kernels.forward_kinematics
+    kernel = fk_batch if batch else fk_frame
     kernel(root, quats, tpl.parent_index, tpl.body_of_segment, bones, rot, start, end)
     return Bones(start, end, rot)

@@ -29,11 +29,12 @@ JOINT_CHANNELS = ("Zrotation", "Xrotation", "Yrotation")
 def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[int, int]:
     """Segment index of every marker id that labels an observation: the segment whose
     cylinder side is closest to the id's observations most often, in the tracked pose of
-    each frame (:func:`tracker.kernels.nearest_side`). By the capsule distance the tracker
+    each frame (:func:`tracker.kernels.geometry.nearest_side`). By the capsule distance the tracker
     attaches with, markers near a joint were often named for the bone across it (README,
     "Commands", on ``--out labeled.c3d``)."""
-    from tracker import kernels
     from tracker.body.model import SkeletonArrays
+    from tracker.kernels.geometry import nearest_side
+    from tracker.kernels.kinematics import forward_kinematics
 
     arr = SkeletonArrays.from_skeleton(skeleton)
     ns, nb = arr.n_segments, arr.n_bodies
@@ -45,10 +46,10 @@ def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[in
         here = np.flatnonzero(ids[lo:hi] >= 0)
         if len(here) == 0 or not np.all(np.isfinite(result.root[t])):
             continue
-        kernels.forward_kinematics(result.root[t], result.quaternions[t], arr.parent, arr.body,
+        forward_kinematics(result.root[t], result.quaternions[t], arr.parent, arr.body,
                                    arr.bones, rot, start, end)  # fmt: skip
         for k in here:
-            seg = kernels.nearest_side(recording.points[lo + k], start, end, arr.widths)
+            seg = nearest_side(recording.points[lo + k], start, end, arr.widths)
             votes.setdefault(int(ids[lo + k]), np.zeros(ns, dtype=np.int64))[seg] += 1
     return {i: int(v.argmax()) for i, v in sorted(votes.items())}
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tracker import kernels
+from tracker.kernels.visibility import count_seeing_cameras
 
 __all__ = ["CameraRig", "camera_rig", "dropout_mask", "visibility"]
 
@@ -45,7 +45,7 @@ def camera_rig(volume: tuple[float, float], height: float = 2.6, aim_z: float = 
 def visibility(rig: CameraRig, pos, normal, segment, bones, widths) -> np.ndarray:
     """(T, M) bool: seen by at least two cameras (geometry only)."""
     counts = np.zeros(pos.shape[:2], dtype=np.int64)
-    kernels.count_seeing_cameras(
+    count_seeing_cameras(
         np.ascontiguousarray(pos),
         np.ascontiguousarray(normal),
         np.ascontiguousarray(segment, dtype=np.int64),

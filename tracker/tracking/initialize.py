@@ -12,9 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracker import kernels
 from tracker.body.kinematics import identity_quaternions
 from tracker.body.model import SkeletonArrays
+from tracker.kernels.cloud import fit_cloud
+from tracker.kernels.geometry import best_surface
+from tracker.kernels.kinematics import forward_kinematics
+from tracker.kernels.markers import on_skin
 
 __all__ = ["fits", "initialize"]
 
@@ -67,13 +70,13 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     start = np.empty((ns, 3))
     end = np.empty((ns, 3))
     rest = identity_quaternions(nb)
-    kernels.forward_kinematics(np.zeros(3), rest, arr.parent, arr.body, arr.bones, rot, start, end)
+    forward_kinematics(np.zeros(3), rest, arr.parent, arr.body, arr.bones, rot, start, end)
     rest_centre = 0.5 * (start + end).mean(axis=0)
     centroid = np.median(obs, axis=0)
     obs = np.ascontiguousarray(obs)
 
     def fit(r, q, iterations, joint_damping, scale):
-        return kernels.fit_cloud(
+        return fit_cloud(
             r, q, arr.parent, arr.body, arr.bones, arr.widths, arr.body_seg, arr.body_parent,
             arr.anc, arr.limits, settings.limit_weight, PRIOR_WEIGHT, obs, iterations, 1e-6,
             joint_damping, scale, rot, start, end,
@@ -125,19 +128,17 @@ def _angle_between(a: float, b: float) -> float:
 def _attach(arr, obs, root, quats, settings, rot, start, end):
     """Markers for the pose: every point on a cylinder surface, clear of the points already
     taken (segment indices and offsets in the segment's frame)."""
-    kernels.forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
+    forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
     seg, off, kept = [], [], []
     for z in obs:
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
             continue  # a duplicate or a reflection right next to a marker
-        s, err = kernels.best_surface(z, start, end, arr.widths)
+        s, err = best_surface(z, start, end, arr.widths)
         if err > 1.5 * settings.surface_tolerance:
             continue
         seg.append(s)
         local = rot[arr.body[s]].T @ (z - start[s])
-        kernels.on_skin(
-            local, arr.bones[s], arr.widths[s], 1.0 if settings.skin_pull else 0.0, local
-        )
+        on_skin(local, arr.bones[s], arr.widths[s], 1.0 if settings.skin_pull else 0.0, local)
         off.append(local)
         kept.append(z)
     return np.array(seg, dtype=np.int64), np.array(off).reshape(-1, 3)

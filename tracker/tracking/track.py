@@ -31,10 +31,11 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from tracker import kernels
 from tracker.body.model import SkeletonArrays
 from tracker.body.template import Skeleton
 from tracker.io.recording import Recording
+from tracker.kernels.frame import finish_frame, predict_frame
+from tracker.kernels.markers import CONFIRMED
 from tracker.tracking.initialize import initialize
 
 __all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
@@ -45,7 +46,6 @@ ALPHA = (1.0, 0.14, 0.05, 0.06)
 OBJECTIVES = ("eq4", "eq3")
 TERMS = ("fhat", "cy", "uo", "cov")
 
-CONFIRMED = kernels.CONFIRMED
 MIN_PAIRS = 3
 LOST_FRAMES = 10  # frames without a usable association before the body counts as lost
 
@@ -204,7 +204,7 @@ def _associate(d2, in_use, mk, t, cfg):
     """Gated assignment (:func:`_gated_pairs`); then markers lost for a while get a second
     chance at the points left over, with the wider ``reacquire_gate`` (a held limb is
     farther from where it really is). Wrong second-chance pairs are dropped by the
-    post-solve check in :func:`tracker.kernels.finish_frame`."""
+    post-solve check in :func:`tracker.kernels.frame.finish_frame`."""
     empty = np.zeros(0, dtype=np.int64)
     if d2.size == 0:
         return empty, empty
@@ -274,7 +274,7 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
         anchor=np.zeros((cap, 3)),  # offset when the marker was put on
         nb=np.full(cap, -1, dtype=np.int64),  # the bone across the nearer joint
         # the marker's position in that bone's frame; for a bone no marker holds, [0] is
-        # its distance to their joint instead (tracker.kernels.moves_with_neighbour)
+        # its distance to their joint instead (tracker.kernels.markers.moves_with_neighbour)
         nb_off=np.zeros((cap, 3)),
         rig=np.zeros((cap, 4)),  # mean squared change in both frames, frames counted, test
     )
@@ -322,12 +322,12 @@ class _Loop:
         if rows is not None:
             base, out_ids = 0, np.full(len(rows), -1, dtype=np.int64)
         pred = self.pred
-        d2, in_use = kernels.predict_frame(
+        d2, in_use = predict_frame(
             body.root, body.quats, body.prev_root, body.prev_quats, body.moving, self.sk,
             body.mk, obs, self.rot, self.start, self.end, pred,
         )  # fmt: skip
         pair_obs, pair_mk = _associate(d2, in_use, body.mk, t, self.cfg)
-        n_pairs = kernels.finish_frame(
+        n_pairs = finish_frame(
             t, obs, pair_obs, pair_mk, body.root, body.quats, body.prev_root, body.prev_quats,
             body.moving, self.sk, body.mk, self.kcfg, self.rot, self.start, self.end, pred,
             base, out_ids, terms, body.state,

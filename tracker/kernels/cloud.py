@@ -1,0 +1,111 @@
+"""The unlabeled cloud's cylinder cost (Eq. 6) and the start-frame fit."""
+
+import numpy as np
+from numba import njit
+
+from tracker.kernels.geometry import best_surface, closest_on_bone
+from tracker.kernels.kinematics import apply_increment, forward_kinematics, joint_centre
+from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
+from tracker.kernels.solve import limit_cost, tree_cholesky_solve
+
+
+@njit(cache=True)
+def cloud_normal_equations(
+    obs, use, root, start, end, rot, widths, body, body_seg, anc, scale, weight, h, g, accumulate
+):  # fmt: skip
+    """Robust cost of unlabeled observations against their best-fitting cylinder surface,
+    rho(d - W) = scale^2 log(1 + ((d - W) / scale)^2), times ``weight``; with
+    ``accumulate``, its Gauss-Newton terms (IRLS weights) are added into h and g.
+    Moving a bone rigidly moves its closest point q: d(d) = -n . (dx + sum_a dw_a x (q - c_a))."""
+    n = h.shape[0]
+    depth = anc.shape[1]
+    jac = np.empty(n)
+    q = np.empty(3)
+    c = np.empty(3)
+    nrm = np.empty(3)
+    cost = 0.0
+    for i in range(obs.shape[0]):
+        if not use[i]:
+            continue
+        s, _ = best_surface(obs[i], start, end, widths)
+        d = closest_on_bone(obs[i], start[s], end[s], q)
+        r = d - widths[s]
+        cost += weight * scale * scale * np.log1p((r / scale) ** 2)
+        if not accumulate or d < 1e-9:
+            continue
+        w = weight / (1.0 + (r / scale) ** 2)
+        for k in range(3):
+            nrm[k] = (obs[i, k] - q[k]) / d
+        jac[:] = 0.0
+        jac[0], jac[1], jac[2] = -nrm[0], -nrm[1], -nrm[2]
+        b = body[s]
+        m = 0
+        while m < depth and anc[b, m] >= 0:
+            a = anc[b, m]
+            joint_centre(a, root, start, body_seg, c)
+            wx, wy, wz = q[0] - c[0], q[1] - c[1], q[2] - c[2]
+            o = 3 + 3 * a  # -(w x n)
+            jac[o] = -(wy * nrm[2] - wz * nrm[1])
+            jac[o + 1] = -(wz * nrm[0] - wx * nrm[2])
+            jac[o + 2] = -(wx * nrm[1] - wy * nrm[0])
+            m += 1
+        for x in range(n):
+            if jac[x] == 0.0:
+                continue
+            g[x] += w * jac[x] * r
+            for y in range(n):
+                h[x, y] += w * jac[x] * jac[y]
+    return cost
+
+
+@njit(cache=True)
+def fit_cloud(
+    root, quats, parent, body, bones, widths, body_seg, body_parent, anc, limits, limit_weight,
+    prior_weight, obs, n_iter, damping, joint_damping, scale, rot, start, end,
+):  # fmt: skip
+    """Fit a pose to an unlabeled cloud: robust Gauss-Newton on the distance of every
+    observation to the best-fitting cylinder surface, with joint limits and a weak pull of
+    every joint towards rest. ``joint_damping`` (added for all but the root's six degrees of
+    freedom) can hold the joints still for a rigid fit. Updates root and quats in place;
+    returns the robust cost."""
+    n = 3 + 3 * quats.shape[0]
+    h = np.empty((n, n))
+    g = np.empty(n)
+    dx = np.empty(n)
+    rv = np.empty(3)
+    jl = np.empty((3, 3))
+    use = np.ones(obs.shape[0], dtype=np.bool_)
+    cost = 0.0
+    for it in range(n_iter + 1):
+        forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+        h[:, :] = 0.0
+        g[:] = 0.0
+        last = it == n_iter
+        cost = cloud_normal_equations(
+            obs, use, root, start, end, rot, widths, body, body_seg, anc, scale, 1.0, h, g,
+            not last,
+        )  # fmt: skip
+        if last:
+            break
+        limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, True)
+        for b in range(1, quats.shape[0]):  # weak prior: joints near rest
+            quat_log(quats[b], rv)
+            left_jacobian_inverse(rv, jl)
+            p = rot[body_parent[b]]
+            o = 3 + 3 * b
+            for i in range(3):
+                for j in range(3):
+                    aij = jl[i, 0] * p[j, 0] + jl[i, 1] * p[j, 1] + jl[i, 2] * p[j, 2]
+                    g[o + j] += prior_weight * aij * rv[i]
+                    for k in range(3):
+                        aik = jl[i, 0] * p[k, 0] + jl[i, 1] * p[k, 1] + jl[i, 2] * p[k, 2]
+                        h[o + j, o + k] += prior_weight * aij * aik
+        for i in range(n):
+            h[i, i] += damping if i < 6 else damping + joint_damping
+            g[i] = -g[i]
+        tree_cholesky_solve(h, g, anc, dx)
+        step = 0.0
+        for i in range(n):
+            step = max(step, abs(dx[i]))
+        apply_increment(root, quats, rot, body_parent, dx, min(1.0, 0.3 / max(step, 1e-12)))
+    return cost

@@ -1,0 +1,273 @@
+"""Marker bookkeeping after each frame's solve."""
+
+import numpy as np
+from numba import njit
+
+from tracker.kernels.geometry import (
+    best_surface,
+    closest_on_bone,
+    joint_distance,
+    point_segment_distance,
+)
+from tracker.kernels.kinematics import marker_positions, to_local
+
+FREE, TENTATIVE, CONFIRMED = 0, 1, 2
+RIGID_FLOOR = 0.005  # m rms: a marker that moves less in its own bone's frame stays
+FUNCTIONAL_FLOOR = 0.003  # m rms, and the share of that the distance to the joint may
+FUNCTIONAL_RATIO = 0.1  # change (mean squares), for the test against an unseen bone
+
+
+@njit(cache=True)
+def on_skin(offset, bone, width, pull, out):
+    """Move a marker offset a share ``pull`` of the way onto its bone's cylinder (radius =
+    muscle width): markers sit on the skin (paper, Section IV), so the skeleton settles
+    inside the cloud rather than wherever the start frame put it."""
+    ln = np.sqrt(bone[0] ** 2 + bone[1] ** 2 + bone[2] ** 2)
+    along = (offset[0] * bone[0] + offset[1] * bone[1] + offset[2] * bone[2]) / ln
+    rad = np.empty(3)
+    for i in range(3):
+        rad[i] = offset[i] - along * bone[i] / ln
+    r = np.sqrt(rad[0] ** 2 + rad[1] ** 2 + rad[2] ** 2)
+    f = 1.0 if (pull <= 0.0 or r < 1e-9) else 1.0 - pull + pull * width / r
+    for i in range(3):
+        out[i] = along * bone[i] / ln + rad[i] * f
+
+
+@njit(cache=True)
+def _free_slot(mk_state, mk_last, t, recycle_after):
+    """A free slot, else the confirmed marker lost longest (beyond ``recycle_after``)."""
+    best, best_last = -1, t - recycle_after
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == FREE:
+            return k
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == CONFIRMED and mk_last[k] < best_last:
+            best, best_last = k, mk_last[k]
+    return best
+
+
+@njit(cache=True)
+def moves_with_neighbour(
+    k, z, local, s, parent, body, bones, start, end, rot, widths, mk_off, mk_nb, mk_nb_off,
+    mk_rig, seen, rate, rigid_ratio, rigid_frames, tolerance,
+):  # fmt: skip
+    """Whether marker k (on segment s, seen at z, ``local`` in s's frame) should move to
+    a neighbouring segment across a joint: a marker belongs to the bone it moves with
+    (Schubert et al. 2015). Near a joint both bones' cylinders fit it alike, but only in
+    its own bone's frame does it stay put as the joint turns. Tracks, per marker, the mean
+    squared change of its position in both frames (mk_rig: own, other, frames, test).
+
+    A neighbour with no marker seen lately (``seen``) is not tracked, so its frame tells
+    nothing; a marker rigid in it keeps its distance to the joint the two bones share,
+    though, while it turns in s's frame (a functional test, as for joint centres). That
+    neighbour is tried first, across the joint nearer the marker, and the marker takes its
+    position in that bone's frame as it is; the skin pull then brings the bone to it."""
+    nb = mk_nb[k]
+    if nb < 0:
+        b = bones[s]
+        ln2 = b[0] ** 2 + b[1] ** 2 + b[2] ** 2
+        u = (local[0] * b[0] + local[1] * b[1] + local[2] * b[2]) / ln2
+        best = 1e300
+        for c in range(parent.shape[0]):  # an unseen bone across the nearer joint
+            if (
+                seen[c] == 0
+                and body[c] != body[s]
+                and ((parent[c] == s and u >= 0.5) or (c == parent[s] and u < 0.5))
+            ):
+                rho = joint_distance(z, s, c, parent, start)
+                bc = bones[c]
+                reach = np.sqrt(bc[0] ** 2 + bc[1] ** 2 + bc[2] ** 2) + widths[c]
+                if rho < reach and rho < best:
+                    best, nb = rho, c
+        if nb >= 0:
+            mk_nb[k] = nb
+            mk_nb_off[k, 0] = best
+            mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = 0.0
+            mk_rig[k, 3] = 1.0
+            return False
+        q = np.empty(3)  # the bone across the nearer joint that turns against s
+        for c in range(parent.shape[0]):
+            if (c == parent[s] or parent[c] == s) and body[c] != body[s]:
+                e = abs(closest_on_bone(z, start[c], end[c], q) - widths[c])
+                if e < best:
+                    best, nb = e, c
+        if nb < 0:
+            return False
+        mk_nb[k] = nb
+        to_local(z, start[nb], rot[body[nb]], mk_nb_off[k])
+        mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = mk_rig[k, 3] = 0.0
+        return False
+    own = 0.0
+    other = 0.0
+    for x in range(3):
+        own += (local[x] - mk_off[k, x]) ** 2
+    functional = mk_rig[k, 3] > 0.5
+    if functional and seen[nb] > 0:  # another marker holds it now: test in its frame
+        mk_nb[k] = -1
+        return False
+    if functional:
+        rho = joint_distance(z, s, nb, parent, start)
+        other = (rho - mk_nb_off[k, 0]) ** 2
+        mk_nb_off[k, 0] += rate * (rho - mk_nb_off[k, 0])
+    else:
+        there = np.empty(3)
+        to_local(z, start[nb], rot[body[nb]], there)
+        for x in range(3):
+            other += (there[x] - mk_nb_off[k, x]) ** 2
+            mk_nb_off[k, x] += rate * (there[x] - mk_nb_off[k, x])
+    w = 1.0 / rigid_frames
+    mk_rig[k, 0] += w * (own - mk_rig[k, 0])
+    mk_rig[k, 1] += w * (other - mk_rig[k, 1])
+    mk_rig[k, 2] += 1.0
+    floor, ratio = RIGID_FLOOR, rigid_ratio
+    if functional:
+        floor, ratio = FUNCTIONAL_FLOOR, FUNCTIONAL_RATIO
+    if not (
+        mk_rig[k, 2] >= rigid_frames
+        and mk_rig[k, 0] > floor**2
+        and mk_rig[k, 1] < ratio * mk_rig[k, 0]
+    ):
+        return False
+    if functional:
+        to_local(z, start[nb], rot[body[nb]], mk_nb_off[k])
+        return True
+    q = np.empty(3)  # and it lies on that bone's cylinder as well
+    return abs(closest_on_bone(z, start[nb], end[nb], q) - widths[nb]) < tolerance
+
+
+@njit(cache=True)
+def update_markers(
+    t, obs, pair_obs, pair_mk, body, bones, widths, start, end, rot, mk_seg, mk_off, mk_state,
+    mk_hits, mk_last, mk_alt, mk_alt_n, mk_id, mk_anchor, n_ids, offset_rate, skin_pull,
+    confirm_hits, switch_margin, switch_frames, surface_tolerance, clearance, recycle_after,
+    max_slide, seg_markers, pred, parent, mk_nb, mk_nb_off, mk_rig, rigid_ratio, rigid_frames,
+):  # fmt: skip
+    """After the solve of frame t: offsets follow the skin, a marker moves to another
+    segment when that one keeps fitting it better or to the bone across its nearer joint
+    when it moves with that one (Schubert et al. 2015), markers never
+    confirmed are dropped, and points that lie on a cylinder surface, clear of every
+    labeled point, become new (tentative) markers. Returns the next free marker id."""
+    local = np.empty(3)
+    seen = np.zeros(start.shape[0], dtype=np.int64)  # confirmed markers seen lately
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == CONFIRMED and mk_last[k] > t - recycle_after:
+            seen[mk_seg[k]] += 1
+    for n in range(pair_obs.shape[0]):
+        i, k = pair_obs[n], pair_mk[n]
+        s = mk_seg[k]
+        z = obs[i]
+        to_local(z, start[s], rot[body[s]], local)
+        if mk_state[k] == CONFIRMED:
+            if moves_with_neighbour(
+                k, z, local, s, parent, body, bones, start, end, rot, widths, mk_off, mk_nb,
+                mk_nb_off, mk_rig, seen, offset_rate, rigid_ratio, rigid_frames,
+                surface_tolerance,
+            ):  # fmt: skip
+                c = mk_nb[k]
+                seen[s] -= 1
+                seen[c] += 1
+                s = mk_seg[k] = c
+                mk_nb[k] = -1
+                for x in range(3):
+                    mk_off[k, x] = mk_nb_off[k, x]
+                    mk_anchor[k, x] = mk_nb_off[k, x]
+                    local[x] = mk_nb_off[k, x]
+                mk_alt_n[k] = 0
+        rate = offset_rate if mk_state[k] == CONFIRMED else 0.5
+        for x in range(3):
+            local[x] = mk_off[k, x] + rate * (local[x] - mk_off[k, x])
+        # skin slides, but only so far from where the marker was put on: a limb held in a
+        # wrong pose cannot drag its markers' offsets along with it
+        slide = 0.0
+        for x in range(3):
+            slide += (local[x] - mk_anchor[k, x]) ** 2
+        if slide > max_slide * max_slide:
+            f = max_slide / np.sqrt(slide)
+            for x in range(3):
+                local[x] = mk_anchor[k, x] + f * (local[x] - mk_anchor[k, x])
+        on_skin(local, bones[s], widths[s], skin_pull, mk_off[k])
+        mk_hits[k] += 1
+        mk_last[k] = t
+        if mk_state[k] == TENTATIVE and mk_hits[k] >= confirm_hits:
+            mk_state[k] = CONFIRMED
+        best, err = best_surface(z, start, end, widths)
+        own = abs(point_segment_distance(z, start[s], end[s]) - widths[s])
+        if best != s and own - err > switch_margin:
+            if mk_alt[k] == best:
+                mk_alt_n[k] += 1
+            else:
+                mk_alt[k] = best
+                mk_alt_n[k] = 1
+            if mk_alt_n[k] >= switch_frames:
+                mk_seg[k] = best
+                mk_nb[k] = -1
+                to_local(z, start[best], rot[body[best]], mk_off[k])
+                mk_anchor[k] = mk_off[k]
+                mk_alt_n[k] = 0
+        elif mk_alt_n[k] > 0:
+            mk_alt_n[k] -= 1
+    for k in range(mk_state.shape[0]):
+        if mk_state[k] == TENTATIVE and mk_last[k] < t - 5:
+            mk_state[k] = FREE
+            mk_seg[k] = -1
+
+    taken = np.zeros(obs.shape[0], dtype=np.bool_)
+    for n in range(pair_obs.shape[0]):
+        taken[pair_obs[n]] = True
+    marker_positions(start, rot, body, mk_seg, mk_off, pred)
+    c2 = clearance * clearance
+    made = np.zeros(obs.shape[0], dtype=np.bool_)
+    for i in range(obs.shape[0]):
+        if taken[i]:
+            continue
+        z = obs[i]
+        clear = True
+        for j in range(obs.shape[0]):
+            if (taken[j] or made[j]) and j != i:
+                d = (obs[j, 0] - z[0]) ** 2 + (obs[j, 1] - z[1]) ** 2 + (obs[j, 2] - z[2]) ** 2
+                if d < c2:
+                    clear = False
+                    break
+        if clear:
+            for k in range(mk_seg.shape[0]):
+                if mk_seg[k] >= 0:
+                    d = (
+                        (pred[k, 0] - z[0]) ** 2
+                        + (pred[k, 1] - z[1]) ** 2
+                        + (pred[k, 2] - z[2]) ** 2
+                    )
+                    if d < c2:
+                        clear = False
+                        break
+        if not clear:
+            continue
+        s, err = best_surface(z, start, end, widths)
+        if err > surface_tolerance:
+            continue
+        # a segment takes at most one marker more than the template puts on it (counting
+        # markers seen lately): the rest are reflections and ghosts
+        on_segment = 0
+        for k in range(mk_seg.shape[0]):
+            if mk_seg[k] == s and mk_last[k] > t - recycle_after:
+                on_segment += 1
+        if on_segment > seg_markers[s]:
+            continue
+        slot = _free_slot(mk_state, mk_last, t, recycle_after)
+        if slot < 0:
+            break
+        mk_seg[slot] = s
+        mk_state[slot] = TENTATIVE
+        mk_hits[slot] = 1
+        mk_last[slot] = t
+        to_local(z, start[s], rot[body[s]], local)
+        on_skin(local, bones[s], widths[s], 1.0 if skin_pull > 0.0 else 0.0, mk_off[slot])
+        mk_anchor[slot] = mk_off[slot]
+        for x in range(3):
+            pred[slot, x] = z[x]
+        mk_alt[slot] = -1
+        mk_alt_n[slot] = 0
+        mk_nb[slot] = -1
+        mk_id[slot] = n_ids
+        n_ids += 1
+        made[i] = True
+    return n_ids

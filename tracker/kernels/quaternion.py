@@ -1,0 +1,82 @@
+"""Quaternions (w, x, y, z) and the rotation-vector maps of SO(3)."""
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, fastmath=False)
+def quat_to_matrix(q, out):
+    """Rotation matrix of quaternion ``q`` (normalised on the fly) into ``out`` (3, 3)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    n = w * w + x * x + y * y + z * z
+    s = 2.0 / n if n > 0.0 else 0.0
+    out[0, 0] = 1.0 - s * (y * y + z * z)
+    out[0, 1] = s * (x * y - w * z)
+    out[0, 2] = s * (x * z + w * y)
+    out[1, 0] = s * (x * y + w * z)
+    out[1, 1] = 1.0 - s * (x * x + z * z)
+    out[1, 2] = s * (y * z - w * x)
+    out[2, 0] = s * (x * z - w * y)
+    out[2, 1] = s * (y * z + w * x)
+    out[2, 2] = 1.0 - s * (x * x + y * y)
+
+
+@njit(cache=True)
+def quat_multiply(a, b, out):
+    """Hamilton product a * b into ``out`` (w, x, y, z)."""
+    w1, x1, y1, z1 = a[0], a[1], a[2], a[3]
+    w2, x2, y2, z2 = b[0], b[1], b[2], b[3]
+    out[0] = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
+    out[1] = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
+    out[2] = w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2
+    out[3] = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2
+
+
+@njit(cache=True)
+def quat_exp(u, out):
+    """Unit quaternion of rotation vector ``u``."""
+    th = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    if th < 1e-12:
+        out[0], out[1], out[2], out[3] = 1.0, 0.5 * u[0], 0.5 * u[1], 0.5 * u[2]
+    else:
+        s = np.sin(0.5 * th) / th
+        out[0], out[1], out[2], out[3] = np.cos(0.5 * th), s * u[0], s * u[1], s * u[2]
+    n = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2 + out[3] ** 2)
+    for i in range(4):
+        out[i] /= n
+
+
+@njit(cache=True)
+def quat_log(q, out):
+    """Rotation vector (angle in [0, pi]) of quaternion ``q``."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = np.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        out[0], out[1], out[2] = 2.0 * x, 2.0 * y, 2.0 * z
+        return
+    k = 2.0 * np.arctan2(s, w) / s
+    out[0], out[1], out[2] = k * x, k * y, k * z
+
+
+@njit(cache=True)
+def left_jacobian_inverse(phi, out):
+    """J_l^{-1}(phi) of SO(3): log(exp(u) exp(phi)) = phi + J_l^{-1}(phi) u + O(u^2)."""
+    th2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
+    th = np.sqrt(th2)
+    if th < 1e-4:
+        c = 1.0 / 12.0 + th2 / 720.0
+    else:
+        c = (1.0 - 0.5 * th / np.tan(0.5 * th)) / th2
+    px, py, pz = phi[0], phi[1], phi[2]
+    # I - 0.5 [phi]x + c [phi]x^2, with [phi]x^2 = phi phi^T - th2 I
+    out[0, 0] = 1.0 + c * (px * px - th2)
+    out[1, 1] = 1.0 + c * (py * py - th2)
+    out[2, 2] = 1.0 + c * (pz * pz - th2)
+    out[0, 1] = 0.5 * pz + c * px * py
+    out[1, 0] = -0.5 * pz + c * px * py
+    out[0, 2] = -0.5 * py + c * px * pz
+    out[2, 0] = 0.5 * py + c * px * pz
+    out[1, 2] = 0.5 * px + c * py * pz
+    out[2, 1] = -0.5 * px + c * py * pz

@@ -1,0 +1,263 @@
+"""Pieces of the Gauss-Newton pose solves: the tree-sparse Cholesky, the joint-limit cost
+l(C_t), and the marker residuals' cost and normal equations."""
+
+import numpy as np
+from numba import njit
+
+from tracker.kernels.kinematics import joint_centre
+from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
+
+
+@njit(cache=True)
+def _ancestor_offsets(j, anc, chain):
+    """Offsets in the unknowns of body j's ancestors, nearest first, then the root
+    translation (0); the translation (j = -1) has none. Returns how many."""
+    if j < 0:
+        return 0
+    m = 0
+    for q in range(1, anc.shape[1]):
+        if anc[j, q] < 0:
+            break
+        chain[m] = 3 + 3 * anc[j, q]
+        m += 1
+    chain[m] = 0
+    return m + 1
+
+
+@njit(cache=True)
+def tree_cholesky_solve(h, g, anc, out):
+    """Solve h x = g where h has the tree's sparsity: block (a, b) is non-zero only when
+    body a is an ancestor of body b or the reverse; the root translation (first three
+    unknowns) couples with everything. Eliminating leaves first creates no fill-in, so the
+    cost is sum over bodies of depth^2 3x3 blocks instead of a dense (3 + 3 n)^3 / 6.
+    h (its lower blocks) is overwritten by the factor."""
+    nb = anc.shape[0]
+    depth = anc.shape[1]
+    # node j: body j at 3 + 3 j, or the root translation (j = -1) at 0; the ancestors of body j are
+    # anc[j, 1:] followed by the translation (see _ancestor_offsets).
+    chain = np.empty(depth + 1, dtype=np.int64)
+    y = np.empty(g.shape[0])
+    y[:] = g
+    for step in range(nb + 1):
+        j = nb - 1 - step  # bodies from the deepest index down, the translation (-1) last
+        oj = 0 if j < 0 else 3 + 3 * j
+        # 3x3 Cholesky of the diagonal block (lower, in place)
+        for c in range(3):
+            sdiag = h[oj + c, oj + c]
+            for k in range(c):
+                sdiag -= h[oj + c, oj + k] ** 2
+            sdiag = np.sqrt(max(sdiag, 1e-300))
+            h[oj + c, oj + c] = sdiag
+            for r in range(c + 1, 3):
+                v = h[oj + r, oj + c]
+                for k in range(c):
+                    v -= h[oj + r, oj + k] * h[oj + c, oj + k]
+                h[oj + r, oj + c] = v / sdiag
+        m = _ancestor_offsets(j, anc, chain)
+        # L_aj = H_aj L_jj^-T  (rows of the ancestor block, solved against L_jj)
+        for q in range(m):
+            oa = chain[q]
+            for r in range(3):
+                for c in range(3):
+                    v = h[oa + r, oj + c]
+                    for k in range(c):
+                        v -= h[oa + r, oj + k] * h[oj + c, oj + k]
+                    h[oa + r, oj + c] = v / h[oj + c, oj + c]
+        # H_ba -= L_bj L_aj^T for ancestor pairs, a eliminated before b (stored at rows b)
+        for q in range(m):
+            oa = chain[q]
+            for p in range(q, m):
+                ob = chain[p]
+                for r in range(3):
+                    for c in range(3):
+                        if oa == ob and c > r:
+                            continue
+                        v = 0.0
+                        for k in range(3):
+                            v += h[ob + r, oj + k] * h[oa + c, oj + k]
+                        h[ob + r, oa + c] -= v
+        # forward substitution for this node: y_j = L_jj^-1 y_j; y_a -= L_aj y_j
+        for r in range(3):
+            v = y[oj + r]
+            for k in range(r):
+                v -= h[oj + r, oj + k] * y[oj + k]
+            y[oj + r] = v / h[oj + r, oj + r]
+        for q in range(m):
+            oa = chain[q]
+            for r in range(3):
+                for k in range(3):
+                    y[oa + r] -= h[oa + r, oj + k] * y[oj + k]
+    # back substitution, root first: x_j = L_jj^-T (y_j - sum_a L_aj^T x_a)
+    for jj in range(-1, nb):
+        oj = 0 if jj < 0 else 3 + 3 * jj
+        m = _ancestor_offsets(jj, anc, chain)
+        for r in range(3):
+            v = y[oj + r]
+            for q in range(m):
+                oa = chain[q]
+                for k in range(3):
+                    v -= h[oa + k, oj + r] * out[oa + k]
+            y[oj + r] = v
+        for r in range(2, -1, -1):
+            v = y[oj + r]
+            for k in range(r + 1, 3):
+                v -= h[oj + k, oj + r] * out[oj + k]
+            out[oj + r] = v / h[oj + r, oj + r]
+
+
+@njit(cache=True)
+def _violation(rv, lim, e):
+    """Per-axis excess of rotation vector rv over its (3, 2) limits into e; sum of squares."""
+    total = 0.0
+    for i in range(3):
+        e[i] = 0.0
+        if rv[i] > lim[i, 1]:
+            e[i] = rv[i] - lim[i, 1]
+        elif rv[i] < lim[i, 0]:
+            e[i] = rv[i] - lim[i, 0]
+        total += e[i] * e[i]
+    return total
+
+
+@njit(cache=True)
+def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
+    """Quadratic joint-limit cost l(C_t) (rotation vector outside its range), and its
+    Gauss-Newton terms added into h and g when ``accumulate``."""
+    rv = np.empty(3)
+    alt = np.empty(3)
+    jl = np.empty((3, 3))
+    a = np.empty((3, 3))
+    e = np.empty(3)
+    cost = 0.0
+    for b in range(1, quats.shape[0]):
+        quat_log(quats[b], rv)
+        viol = _violation(rv, limits[b], e)
+        th = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
+        if viol > 0.0 and th > 0.5 * np.pi:
+            # near half a turn the same rotation is also (th - 2 pi) about the same axis:
+            # measure the limits on whichever branch lies nearer the allowed box
+            k = 1.0 - 2.0 * np.pi / th
+            for i in range(3):
+                alt[i] = k * rv[i]
+            if _violation(alt, limits[b], a[0]) < viol:
+                rv[:] = alt
+                viol = _violation(rv, limits[b], e)
+        if viol == 0.0:
+            continue
+        cost += weight * viol
+        if not accumulate:
+            continue
+        left_jacobian_inverse(rv, jl)
+        p = rot[body_parent[b]]
+        for i in range(3):  # a = J_l^{-1} W_p^T
+            for j in range(3):
+                a[i, j] = jl[i, 0] * p[j, 0] + jl[i, 1] * p[j, 1] + jl[i, 2] * p[j, 2]
+        o = 3 + 3 * b
+        for i in range(3):
+            if e[i] == 0.0:
+                continue
+            for j in range(3):
+                g[o + j] += weight * a[i, j] * e[i]
+                for k in range(3):
+                    h[o + j, o + k] += weight * a[i, j] * a[i, k]
+    return cost
+
+
+@njit(cache=True)
+def marker_normal_equations(
+    root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, huber, h, g
+):
+    """Sum of squared residuals p_k(C) - z of the associated pairs, and J^T W J, J^T W r
+    with Huber weights W (threshold ``huber`` metres; 0 for plain least squares).
+
+    A marker on body b moves with the root translation and the rotations of b and its
+    ancestors a: d p = dx + sum_a dw_a x (p - c_a), c_a the joint of a. Blocks are filled
+    only along that ancestor chain: the normal equations are as sparse as the tree.
+    """
+    depth = anc.shape[1]
+    v = np.empty((depth, 3))
+    c = np.empty(3)
+    p = np.empty(3)
+    cost = 0.0
+    for n in range(pair_mk.shape[0]):
+        k = pair_mk[n]
+        s = mk_seg[k]
+        b = body[s]
+        r = rot[b]
+        o = mk_off[k]
+        for i in range(3):
+            p[i] = start[s, i] + r[i, 0] * o[0] + r[i, 1] * o[1] + r[i, 2] * o[2]
+        rx, ry, rz = p[0] - pair_z[n, 0], p[1] - pair_z[n, 1], p[2] - pair_z[n, 2]
+        r2 = rx * rx + ry * ry + rz * rz
+        cost += r2
+        w = 1.0
+        if huber > 0.0 and r2 > huber * huber:
+            w = huber / np.sqrt(r2)
+        rx, ry, rz = w * rx, w * ry, w * rz
+        m = 0
+        while m < depth and anc[b, m] >= 0:
+            joint_centre(anc[b, m], root, start, body_seg, c)
+            v[m, 0], v[m, 1], v[m, 2] = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+            m += 1
+        g[0] += rx
+        g[1] += ry
+        g[2] += rz
+        h[0, 0] += w
+        h[1, 1] += w
+        h[2, 2] += w
+        for i in range(m):
+            oi = 3 + 3 * anc[b, i]
+            vx, vy, vz = v[i, 0], v[i, 1], v[i, 2]
+            # J_a^T r = v x r
+            g[oi] += vy * rz - vz * ry
+            g[oi + 1] += vz * rx - vx * rz
+            g[oi + 2] += vx * ry - vy * rx
+            # translation-rotation block: J_t^T J_a = -[v]x
+            h[0, oi + 1] += w * vz
+            h[0, oi + 2] -= w * vy
+            h[1, oi] -= w * vz
+            h[1, oi + 2] += w * vx
+            h[2, oi] += w * vy
+            h[2, oi + 1] -= w * vx
+            for j in range(m):
+                oj = 3 + 3 * anc[b, j]
+                # J_a^T J_b = (v_a . v_b) I - v_b v_a^T
+                dot = vx * v[j, 0] + vy * v[j, 1] + vz * v[j, 2]
+                for x in range(3):
+                    for y in range(3):
+                        h[oi + x, oj + y] -= w * v[j, x] * v[i, y]
+                    h[oi + x, oj + x] += w * dot
+    # mirror the translation-rotation blocks
+    for i in range(3):
+        for j in range(3, h.shape[0]):
+            h[j, i] = h[i, j]
+    return cost
+
+
+@njit(cache=True)
+def _step_scale(dx):
+    """Shrink a step so no body turns more than 0.3 rad and the root moves at most 0.1 m."""
+    worst = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2) / 0.1
+    for b in range(3, dx.shape[0], 3):
+        worst = max(worst, np.sqrt(dx[b] ** 2 + dx[b + 1] ** 2 + dx[b + 2] ** 2) / 0.3)
+    return 1.0 if worst <= 1.0 else 1.0 / worst
+
+
+@njit(cache=True)
+def marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, huber):
+    """Robust (Huber) cost of the marker residuals, for accepting or rejecting a step."""
+    cost = 0.0
+    for n in range(pair_mk.shape[0]):
+        k = pair_mk[n]
+        s = mk_seg[k]
+        r = rot[body[s]]
+        o = mk_off[k]
+        r2 = 0.0
+        for i in range(3):
+            d = start[s, i] + r[i, 0] * o[0] + r[i, 1] * o[1] + r[i, 2] * o[2] - pair_z[n, i]
+            r2 += d * d
+        if huber > 0.0 and r2 > huber * huber:
+            cost += 2.0 * huber * np.sqrt(r2) - huber * huber
+        else:
+            cost += r2
+    return cost
