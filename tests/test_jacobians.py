@@ -10,6 +10,8 @@ from tracker.kernels.kinematics import apply_increment, forward_kinematics, mark
 from tracker.kernels.pose import solve_pose
 from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
 from tracker.kernels.solve import limit_cost, marker_normal_equations, tree_cholesky_solve
+from tracker.tracking.records import new_markers
+from tracker.tracking.settings import TrackerSettings, kernel_settings
 
 EPS = 1e-6
 
@@ -69,9 +71,7 @@ def test_marker_jacobian_matches_finite_differences():
     pairs = np.arange(len(seg), dtype=np.int64)
     rot, start, _ = _fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
-    marker_normal_equations(
-        root, start, rot, arr.body, arr.body_seg, arr.anc, seg, off, pairs, z, 0.0, h, g
-    )
+    marker_normal_equations(root, start, rot, arr.for_kernels(), seg, off, pairs, z, 0.0, h, g)
     jac = _numeric_jacobian(
         lambda dx: _residuals(arr, *_moved(arr, root, quats, dx), seg, off, z), arr.dof
     )
@@ -131,28 +131,11 @@ def test_pose_solve_recovers_a_known_pose():
     free = np.full_like(arr.limits, 0.0)
     free[:, :, 0], free[:, :, 1] = -10, 10
     rot2, start2, end2 = np.empty_like(rot), np.empty_like(start), np.empty_like(start)
-    cost = solve_pose(
-        noisy_root,
-        noisy_q,
-        arr.parent,
-        arr.body,
-        arr.bones,
-        arr.body_seg,
-        arr.body_parent,
-        arr.anc,
-        free,
-        1.0,
-        seg,
-        off,
-        np.arange(len(seg), dtype=np.int64),
-        z,
-        8,
-        1e-9,
-        0.02,
-        rot2,
-        start2,
-        end2,
-    )
+    kcfg = kernel_settings(TrackerSettings(n_iter=8, damping=1e-9, limit_weight=1.0), 100.0)
+    pairs = np.arange(len(seg), dtype=np.int64)
+    mk = new_markers(len(seg))._replace(seg=seg, off=off)
+    sk_free = arr.for_kernels()._replace(limits=free)
+    cost = solve_pose(noisy_root, noisy_q, sk_free, mk, pairs, z, kcfg.solve, rot2, start2, end2)
     assert cost < 1e-12
     np.testing.assert_allclose(start2, start, atol=1e-6)
 
@@ -163,10 +146,8 @@ def test_tree_cholesky_solves_like_a_dense_solver():
     z = rng.normal(0, 0.5, (len(seg), 3))
     rot, start, _ = _fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
-    marker_normal_equations(
-        root, start, rot, arr.body, arr.body_seg, arr.anc, seg, off,
-        np.arange(len(seg), dtype=np.int64), z, 0.0, h, g,
-    )  # fmt: skip
+    pairs = np.arange(len(seg), dtype=np.int64)
+    marker_normal_equations(root, start, rot, arr.for_kernels(), seg, off, pairs, z, 0.0, h, g)
     h += 1e-3 * np.eye(arr.dof)
     expect = np.linalg.solve(h, g)
     out = np.empty(arr.dof)

@@ -205,9 +205,12 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
     returns the frame it moves to the metatarsus, or None. With ``metatarsus_seen`` False
     no marker holds the metatarsus: the tracker keeps it in its start pose while the true
     one flexes."""
+    from tracker.body.model import KernelSkeleton
     from tracker.kernels.kinematics import to_local
     from tracker.kernels.markers import moves_with_neighbour
     from tracker.kernels.quaternion import quat_to_matrix
+    from tracker.tracking.records import new_markers
+    from tracker.tracking.settings import TrackerSettings, kernel_settings
 
     parent, body = np.array([-1, 0]), np.array([0, 1])
     widths = np.array([0.05, 0.025])
@@ -218,8 +221,9 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
     rot = np.stack([np.eye(3), np.eye(3)])
     true_metatarsus = np.eye(3)
     on_metatarsus = np.array([0.027, 0.0, -0.043])
-    nb, nb_off, rig = np.full(1, -1), np.zeros((1, 3)), np.zeros((1, 4))
-    off, local = None, np.empty(3)
+    sk = KernelSkeleton(parent, body, bones, widths, *(np.zeros(1) for _ in range(5)))
+    cfg = kernel_settings(TrackerSettings(), 100.0)
+    mk, local = None, np.empty(3)
     for t in range(frames):
         half = 0.25 * np.sin(2 * np.pi * t / 100)  # +-29 degrees of flexion at 1 Hz
         quat_to_matrix(np.array([np.cos(half), 0.0, np.sin(half), 0.0]), true_metatarsus)
@@ -228,14 +232,13 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
         end[0], end[1] = hock, hock + rot[1] @ np.array([0.0, 0.0, -0.15])
         z = hock + (true_metatarsus if moves_with_metatarsus else rot[0]) @ on_metatarsus
         to_local(z, start[0], rot[0], local)
-        off = local.copy() if off is None else off
-        if moves_with_neighbour(
-            0, z, local, 0, parent, body, bones, start, end, rot, widths, off[None], nb, nb_off,
-            rig, seen, 0.05, 0.25, 50, 0.025,
-        ):  # fmt: skip
-            assert nb[0] == 1
+        if mk is None:
+            mk = new_markers(1)
+            mk.off[0] = local
+        if moves_with_neighbour(0, z, local, 0, sk, mk, seen, start, end, rot, cfg):
+            assert mk.nb[0] == 1
             return t
-        off += 0.05 * (local - off)
+        mk.off[0] += 0.05 * (local - mk.off[0])
     return None
 
 

@@ -10,13 +10,12 @@ from tracker.kernels.solve import limit_cost, tree_cholesky_solve
 
 
 @njit(cache=True)
-def cloud_normal_equations(
-    obs, use, root, start, end, rot, widths, body, body_seg, anc, scale, weight, h, g, accumulate
-):  # fmt: skip
+def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h, g, accumulate):
     """Robust cost of unlabeled observations against their best-fitting cylinder surface,
     rho(d - W) = scale^2 log(1 + ((d - W) / scale)^2), times ``weight``; with
     ``accumulate``, its Gauss-Newton terms (IRLS weights) are added into h and g.
     Moving a bone rigidly moves its closest point q: d(d) = -n . (dx + sum_a dw_a x (q - c_a))."""
+    widths, body, body_seg, anc = sk.widths, sk.body, sk.body_seg, sk.anc
     n = h.shape[0]
     depth = anc.shape[1]
     jac = np.empty(n)
@@ -59,15 +58,15 @@ def cloud_normal_equations(
 
 
 @njit(cache=True)
-def fit_cloud(
-    root, quats, parent, body, bones, widths, body_seg, body_parent, anc, limits, limit_weight,
-    prior_weight, obs, n_iter, damping, joint_damping, scale, rot, start, end,
-):  # fmt: skip
-    """Fit a pose to an unlabeled cloud: robust Gauss-Newton on the distance of every
-    observation to the best-fitting cylinder surface, with joint limits and a weak pull of
-    every joint towards rest. ``joint_damping`` (added for all but the root's six degrees of
-    freedom) can hold the joints still for a rigid fit. Updates root and quats in place;
-    returns the robust cost."""
+def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
+    """Fit a pose to an unlabeled cloud (Eq. 6): robust Gauss-Newton on the distance of
+    every observation to the best-fitting cylinder surface, with joint limits and a weak
+    pull of every joint towards rest. ``fit`` is a :class:`~tracker.tracking.records.CloudFit`;
+    its ``joint_damping`` (added for all but the root's six degrees of freedom) can hold the
+    joints still for a rigid fit. Updates root and quats in place; returns the robust cost."""
+    parent, body, bones, body_parent, anc = sk.parent, sk.body, sk.bones, sk.body_parent, sk.anc
+    limits, limit_weight, prior_weight = sk.limits, fit.limit_weight, fit.prior_weight
+    n_iter, damping, joint_damping, scale = fit.n_iter, fit.damping, fit.joint_damping, fit.scale
     n = 3 + 3 * quats.shape[0]
     h = np.empty((n, n))
     g = np.empty(n)
@@ -82,9 +81,8 @@ def fit_cloud(
         g[:] = 0.0
         last = it == n_iter
         cost = cloud_normal_equations(
-            obs, use, root, start, end, rot, widths, body, body_seg, anc, scale, 1.0, h, g,
-            not last,
-        )  # fmt: skip
+            obs, use, root, start, end, rot, sk, scale, 1.0, h, g, not last
+        )
         if last:
             break
         limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, True)
@@ -107,5 +105,7 @@ def fit_cloud(
         step = 0.0
         for i in range(n):
             step = max(step, abs(dx[i]))
-        apply_increment(root, quats, rot, body_parent, dx, min(1.0, 0.3 / max(step, 1e-12)))
+        apply_increment(
+            root, quats, rot, body_parent, dx, min(1.0, fit.max_step / max(step, 1e-12))
+        )
     return cost

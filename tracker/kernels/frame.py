@@ -11,10 +11,16 @@ from tracker.kernels.quaternion import quat_multiply
 
 
 @njit(cache=True)
-def predict_frame(root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, start, end, pred):
+def predict_frame(motion, sk, mk, obs, buf):
     """Extrapolate C_t at constant velocity (bodies not seen last frame hold their pose
     relative to the parent), predict every marker, and return the squared distances of
-    observations to the markers in use, (n_obs, n_in_use), with the slots in use."""
+    observations to the markers in use, (n_obs, n_in_use), with the slots in use.
+    ``motion``, ``mk`` and ``buf`` are the :class:`~tracker.tracking.records.Motion`,
+    :class:`~tracker.tracking.records.MarkerState` and
+    :class:`~tracker.tracking.records.Buffers`; ``sk`` the
+    :class:`~tracker.body.model.KernelSkeleton`."""
+    root, quats, prev_root, prev_quats, moving, _ = motion
+    rot, start, end, pred = buf
     q = np.empty(4)
     d = np.empty(4)
     conj = np.empty(4)
@@ -52,14 +58,14 @@ def predict_frame(root, quats, prev_root, prev_quats, moving, sk, mk, obs, rot, 
 
 
 @njit(cache=True)
-def finish_frame(
-    t, obs, pair_obs, pair_mk, root, quats, prev_root, prev_quats, moving, sk, mk, cfg,
-    rot, start, end, pred, base, identities, terms, state,
-):  # fmt: skip
+def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, identities, terms):
     """Everything after the association of frame t: solve C_t (pairs still farther than
     the gate after the solve were wrong: solve again without them), pull uncovered limbs
     into unlabeled points now and then, update the markers, and write the frame's f-hat,
-    CY, UO, COV and identities. ``state`` holds [last refit frame, next marker id]."""
+    CY, UO, COV and identities (at ``base`` + observation index). The records are those of
+    :func:`predict_frame`; ``cfg`` is the :class:`~tracker.tracking.records.KernelSettings`."""
+    root, quats, prev_root, prev_quats, moving, _ = motion
+    rot, start, end, pred = buf
     r0 = root.copy()
     q0 = quats.copy()
     fhat = 0.0
@@ -67,11 +73,7 @@ def finish_frame(
         pz = np.empty((pair_obs.shape[0], 3))
         for n in range(pair_obs.shape[0]):
             pz[n] = obs[pair_obs[n]]
-        fhat = solve_pose(
-            root, quats, sk.parent, sk.body, sk.bones, sk.body_seg, sk.body_parent, sk.anc,
-            sk.limits, cfg.limit_weight, mk.seg, mk.off, pair_mk, pz, cfg.n_iter, cfg.damping,
-            cfg.huber, rot, start, end,
-        )  # fmt: skip
+        fhat = solve_pose(root, quats, sk, mk, pair_mk, pz, cfg.solve, rot, start, end)
         marker_positions(start, rot, sk.body, mk.seg, mk.off, pred)
         good = np.empty(pair_obs.shape[0], dtype=np.bool_)
         for n in range(pair_obs.shape[0]):
@@ -97,7 +99,7 @@ def finish_frame(
             moving[sk.anc[b, m]] = True
 
     ns = start.shape[0]
-    if t - state[0] >= cfg.refit_every and obs.shape[0] > pair_obs.shape[0]:
+    if t - motion.last_refit[0] >= cfg.refit_every and obs.shape[0] > pair_obs.shape[0]:
         # unlabeled points near the body (within refit_reach of a cylinder surface) that no
         # marker explains: a limb is probably off; pull it towards them
         free = np.ones(obs.shape[0], dtype=np.bool_)
@@ -115,20 +117,9 @@ def finish_frame(
             pz = np.empty((pair_obs.shape[0], 3))
             for n in range(pair_obs.shape[0]):
                 pz[n] = obs[pair_obs[n]]
-            refit_pose(
-                root, quats, sk.parent, sk.body, sk.bones, sk.widths, sk.body_seg,
-                sk.body_parent, sk.anc, sk.limits, cfg.limit_weight, mk.seg, mk.off, pair_mk,
-                pz, cfg.huber, obs, free, cfg.cloud_weight, 0.03, cfg.refit_iterations,
-                cfg.damping, rot, start, end,
-            )  # fmt: skip
-            state[0] = t
-    state[1] = update_markers(
-        t, obs, pair_obs, pair_mk, sk.body, sk.bones, sk.widths, start, end, rot, mk.seg,
-        mk.off, mk.state, mk.hits, mk.last, mk.alt, mk.alt_n, mk.ids, mk.anchor, state[1],
-        cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits, cfg.switch_margin, cfg.switch_frames,
-        cfg.surface_tolerance, cfg.clearance, cfg.recycle, cfg.max_slide, sk.markers, pred,
-        sk.parent, mk.nb, mk.nb_off, mk.rig, cfg.rigid_ratio, cfg.rigid_frames,
-    )  # fmt: skip
+            refit_pose(root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end)
+            motion.last_refit[0] = t
+    update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf)
 
     labeled = 0
     for n in range(pair_mk.shape[0]):

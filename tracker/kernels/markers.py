@@ -12,9 +12,6 @@ from tracker.kernels.geometry import (
 from tracker.kernels.kinematics import marker_positions, to_local
 
 FREE, TENTATIVE, CONFIRMED = 0, 1, 2
-RIGID_FLOOR = 0.005  # m rms: a marker that moves less in its own bone's frame stays
-FUNCTIONAL_FLOOR = 0.003  # m rms, and the share of that the distance to the joint may
-FUNCTIONAL_RATIO = 0.1  # change (mean squares), for the test against an unseen bone
 
 
 @njit(cache=True)
@@ -47,21 +44,26 @@ def _free_slot(mk_state, mk_last, t, recycle_after):
 
 
 @njit(cache=True)
-def moves_with_neighbour(
-    k, z, local, s, parent, body, bones, start, end, rot, widths, mk_off, mk_nb, mk_nb_off,
-    mk_rig, seen, rate, rigid_ratio, rigid_frames, tolerance,
-):  # fmt: skip
+def moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
     """Whether marker k (on segment s, seen at z, ``local`` in s's frame) should move to
     a neighbouring segment across a joint: a marker belongs to the bone it moves with
     (Schubert et al. 2015). Near a joint both bones' cylinders fit it alike, but only in
     its own bone's frame does it stay put as the joint turns. Tracks, per marker, the mean
-    squared change of its position in both frames (mk_rig: own, other, frames, test).
+    squared change of its position in both frames (``mk.own_change``, ``mk.other_change``
+    over ``mk.rig_frames`` frames; ``mk.functional`` tells which test). ``sk``, ``mk`` and
+    ``cfg`` are the :class:`~tracker.body.model.KernelSkeleton`,
+    :class:`~tracker.tracking.records.MarkerState` and
+    :class:`~tracker.tracking.records.KernelSettings`.
 
     A neighbour with no marker seen lately (``seen``) is not tracked, so its frame tells
     nothing; a marker rigid in it keeps its distance to the joint the two bones share,
     though, while it turns in s's frame (a functional test, as for joint centres). That
     neighbour is tried first, across the joint nearer the marker, and the marker takes its
     position in that bone's frame as it is; the skin pull then brings the bone to it."""
+    parent, body, bones, widths = sk.parent, sk.body, sk.bones, sk.widths
+    mk_off, mk_nb, mk_nb_off, mk_nb_dist = mk.off, mk.nb, mk.nb_off, mk.nb_dist
+    rate, rigid_ratio, rigid_frames = cfg.offset_rate, cfg.rigid_ratio, cfg.rigid_frames
+    tolerance = cfg.surface_tolerance
     nb = mk_nb[k]
     if nb < 0:
         b = bones[s]
@@ -81,9 +83,10 @@ def moves_with_neighbour(
                     best, nb = rho, c
         if nb >= 0:
             mk_nb[k] = nb
-            mk_nb_off[k, 0] = best
-            mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = 0.0
-            mk_rig[k, 3] = 1.0
+            mk_nb_dist[k] = best
+            mk.own_change[k] = mk.other_change[k] = 0.0
+            mk.rig_frames[k] = 0
+            mk.functional[k] = True
             return False
         q = np.empty(3)  # the bone across the nearer joint that turns against s
         for c in range(parent.shape[0]):
@@ -95,20 +98,22 @@ def moves_with_neighbour(
             return False
         mk_nb[k] = nb
         to_local(z, start[nb], rot[body[nb]], mk_nb_off[k])
-        mk_rig[k, 0] = mk_rig[k, 1] = mk_rig[k, 2] = mk_rig[k, 3] = 0.0
+        mk.own_change[k] = mk.other_change[k] = 0.0
+        mk.rig_frames[k] = 0
+        mk.functional[k] = False
         return False
     own = 0.0
     other = 0.0
     for x in range(3):
         own += (local[x] - mk_off[k, x]) ** 2
-    functional = mk_rig[k, 3] > 0.5
+    functional = mk.functional[k]
     if functional and seen[nb] > 0:  # another marker holds it now: test in its frame
         mk_nb[k] = -1
         return False
     if functional:
         rho = joint_distance(z, s, nb, parent, start)
-        other = (rho - mk_nb_off[k, 0]) ** 2
-        mk_nb_off[k, 0] += rate * (rho - mk_nb_off[k, 0])
+        other = (rho - mk_nb_dist[k]) ** 2
+        mk_nb_dist[k] += rate * (rho - mk_nb_dist[k])
     else:
         there = np.empty(3)
         to_local(z, start[nb], rot[body[nb]], there)
@@ -116,16 +121,16 @@ def moves_with_neighbour(
             other += (there[x] - mk_nb_off[k, x]) ** 2
             mk_nb_off[k, x] += rate * (there[x] - mk_nb_off[k, x])
     w = 1.0 / rigid_frames
-    mk_rig[k, 0] += w * (own - mk_rig[k, 0])
-    mk_rig[k, 1] += w * (other - mk_rig[k, 1])
-    mk_rig[k, 2] += 1.0
-    floor, ratio = RIGID_FLOOR, rigid_ratio
+    mk.own_change[k] += w * (own - mk.own_change[k])
+    mk.other_change[k] += w * (other - mk.other_change[k])
+    mk.rig_frames[k] += 1
+    floor, ratio = cfg.rigid_floor, rigid_ratio
     if functional:
-        floor, ratio = FUNCTIONAL_FLOOR, FUNCTIONAL_RATIO
+        floor, ratio = cfg.functional_floor, cfg.functional_ratio
     if not (
-        mk_rig[k, 2] >= rigid_frames
-        and mk_rig[k, 0] > floor**2
-        and mk_rig[k, 1] < ratio * mk_rig[k, 0]
+        mk.rig_frames[k] >= rigid_frames
+        and mk.own_change[k] > floor**2
+        and mk.other_change[k] < ratio * mk.own_change[k]
     ):
         return False
     if functional:
@@ -136,17 +141,22 @@ def moves_with_neighbour(
 
 
 @njit(cache=True)
-def update_markers(
-    t, obs, pair_obs, pair_mk, body, bones, widths, start, end, rot, mk_seg, mk_off, mk_state,
-    mk_hits, mk_last, mk_alt, mk_alt_n, mk_id, mk_anchor, n_ids, offset_rate, skin_pull,
-    confirm_hits, switch_margin, switch_frames, surface_tolerance, clearance, recycle_after,
-    max_slide, seg_markers, pred, parent, mk_nb, mk_nb_off, mk_rig, rigid_ratio, rigid_frames,
-):  # fmt: skip
+def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
     """After the solve of frame t: offsets follow the skin, a marker moves to another
     segment when that one keeps fitting it better or to the bone across its nearer joint
     when it moves with that one (Schubert et al. 2015), markers never
     confirmed are dropped, and points that lie on a cylinder surface, clear of every
-    labeled point, become new (tentative) markers. Returns the next free marker id."""
+    labeled point, become new (tentative) markers with public ids from ``mk.next_id``.
+    ``buf`` is the frame's :class:`~tracker.tracking.records.Buffers` (its pose after the
+    solve; ``pred`` is overwritten)."""
+    body, bones, widths, seg_markers = sk.body, sk.bones, sk.widths, sk.markers
+    start, end, rot, pred = buf.start, buf.end, buf.rot, buf.pred
+    mk_seg, mk_off, mk_state, mk_hits, mk_last = mk.seg, mk.off, mk.state, mk.hits, mk.last
+    mk_alt, mk_alt_n, mk_id, mk_anchor, mk_nb = mk.alt, mk.alt_n, mk.ids, mk.anchor, mk.nb
+    mk_nb_off, n_ids, recycle_after = mk.nb_off, mk.next_id[0], cfg.recycle
+    offset_rate, skin_pull, confirm_hits = cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits
+    switch_margin, switch_frames, max_slide = cfg.switch_margin, cfg.switch_frames, cfg.max_slide
+    surface_tolerance, clearance = cfg.surface_tolerance, cfg.clearance
     local = np.empty(3)
     seen = np.zeros(start.shape[0], dtype=np.int64)  # confirmed markers seen lately
     for k in range(mk_state.shape[0]):
@@ -158,11 +168,7 @@ def update_markers(
         z = obs[i]
         to_local(z, start[s], rot[body[s]], local)
         if mk_state[k] == CONFIRMED:
-            if moves_with_neighbour(
-                k, z, local, s, parent, body, bones, start, end, rot, widths, mk_off, mk_nb,
-                mk_nb_off, mk_rig, seen, offset_rate, rigid_ratio, rigid_frames,
-                surface_tolerance,
-            ):  # fmt: skip
+            if moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
                 c = mk_nb[k]
                 seen[s] -= 1
                 seen[c] += 1
@@ -173,7 +179,7 @@ def update_markers(
                     mk_anchor[k, x] = mk_nb_off[k, x]
                     local[x] = mk_nb_off[k, x]
                 mk_alt_n[k] = 0
-        rate = offset_rate if mk_state[k] == CONFIRMED else 0.5
+        rate = offset_rate if mk_state[k] == CONFIRMED else cfg.tentative_rate
         for x in range(3):
             local[x] = mk_off[k, x] + rate * (local[x] - mk_off[k, x])
         # skin slides, but only so far from where the marker was put on: a limb held in a
@@ -207,7 +213,7 @@ def update_markers(
         elif mk_alt_n[k] > 0:
             mk_alt_n[k] -= 1
     for k in range(mk_state.shape[0]):
-        if mk_state[k] == TENTATIVE and mk_last[k] < t - 5:
+        if mk_state[k] == TENTATIVE and mk_last[k] < t - cfg.tentative_frames:
             mk_state[k] = FREE
             mk_seg[k] = -1
 
@@ -270,4 +276,4 @@ def update_markers(
         mk_id[slot] = n_ids
         n_ids += 1
         made[i] = True
-    return n_ids
+    mk.next_id[0] = n_ids

@@ -164,16 +164,16 @@ def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
 
 
 @njit(cache=True)
-def marker_normal_equations(
-    root, start, rot, body, body_seg, anc, mk_seg, mk_off, pair_mk, pair_z, huber, h, g
-):
+def marker_normal_equations(root, start, rot, sk, mk_seg, mk_off, pair_mk, pair_z, huber, h, g):
     """Sum of squared residuals p_k(C) - z of the associated pairs, and J^T W J, J^T W r
-    with Huber weights W (threshold ``huber`` metres; 0 for plain least squares).
+    with Huber weights W (threshold ``huber`` metres; 0 for plain least squares); ``sk`` is
+    the skeleton's :class:`~tracker.body.model.KernelSkeleton`.
 
     A marker on body b moves with the root translation and the rotations of b and its
     ancestors a: d p = dx + sum_a dw_a x (p - c_a), c_a the joint of a. Blocks are filled
     only along that ancestor chain: the normal equations are as sparse as the tree.
     """
+    body, body_seg, anc = sk.body, sk.body_seg, sk.anc
     depth = anc.shape[1]
     v = np.empty((depth, 3))
     c = np.empty(3)
@@ -235,11 +235,12 @@ def marker_normal_equations(
 
 
 @njit(cache=True)
-def _step_scale(dx):
-    """Shrink a step so no body turns more than 0.3 rad and the root moves at most 0.1 m."""
-    worst = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2) / 0.1
+def step_scale(dx, max_shift, max_turn):
+    """Shrink a step so no body turns more than ``max_turn`` rad and the root moves at most
+    ``max_shift`` m."""
+    worst = np.sqrt(dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2) / max_shift
     for b in range(3, dx.shape[0], 3):
-        worst = max(worst, np.sqrt(dx[b] ** 2 + dx[b + 1] ** 2 + dx[b + 2] ** 2) / 0.3)
+        worst = max(worst, np.sqrt(dx[b] ** 2 + dx[b + 1] ** 2 + dx[b + 2] ** 2) / max_turn)
     return 1.0 if worst <= 1.0 else 1.0 / worst
 
 

@@ -18,17 +18,9 @@ from tracker.kernels.cloud import fit_cloud
 from tracker.kernels.geometry import best_surface
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import on_skin
+from tracker.tracking.records import CloudFit
 
 __all__ = ["fits", "initialize"]
-
-N_HEADINGS = 8
-COARSE_ITERATIONS = 15
-FINE_ITERATIONS = 25
-N_REFINED = 3
-ROBUST_SCALE = 0.03  # m: points farther than this from every surface count less and less
-SHIFT = 0.08  # m: the best fit is tried this much lower and higher too,
-SHIFT_GAIN = 0.5  # and kept when that at least halves its cost
-PRIOR_WEIGHT = 1e-3  # pull of every joint towards rest, per rad^2
 
 
 def _yaw(angle: float) -> np.ndarray:
@@ -38,7 +30,8 @@ def _yaw(angle: float) -> np.ndarray:
 def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None):
     """Pose (root, quaternions) fitted to ``obs`` and the markers attached: segment
     indices (K,) and offsets (K, 3) in each segment's frame. ``guess`` (root, quaternions)
-    is a further starting pose: the one tracked so far, when the tracker starts again."""
+    is a further starting pose: the one tracked so far, when the tracker starts again.
+    ``settings`` is a :class:`~tracker.tracking.settings.TrackerSettings`."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
@@ -74,13 +67,16 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     rest_centre = 0.5 * (start + end).mean(axis=0)
     centroid = np.median(obs, axis=0)
     obs = np.ascontiguousarray(obs)
+    sk, cfg = arr.for_kernels(), settings
+    robust = cfg.robust_scale
 
     def fit(r, q, iterations, joint_damping, scale):
-        return fit_cloud(
-            r, q, arr.parent, arr.body, arr.bones, arr.widths, arr.body_seg, arr.body_parent,
-            arr.anc, arr.limits, settings.limit_weight, PRIOR_WEIGHT, obs, iterations, 1e-6,
-            joint_damping, scale, rot, start, end,
+        how = CloudFit(
+            limit_weight=cfg.limit_weight, prior_weight=cfg.prior_weight, n_iter=iterations,
+            damping=cfg.start_damping, joint_damping=joint_damping, scale=scale,
+            max_step=cfg.start_max_step,
         )  # fmt: skip
+        return fit_cloud(r, q, sk, obs, how, rot, start, end)
 
     def rigid_fit(angle):
         q = identity_quaternions(nb)
@@ -88,29 +84,28 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         c, s = np.cos(angle), np.sin(angle)
         x, y, z = rest_centre
         r = centroid - np.array([c * x - s * y, s * x + c * y, z])
-        return fit(r, q, COARSE_ITERATIONS, 1e6, 3 * ROBUST_SCALE), r, q
+        return fit(r, q, cfg.coarse_iterations, cfg.rigid_damping, cfg.rigid_scale * robust), r, q
 
     def free_fit(r, q):
-        fit(r, q, FINE_ITERATIONS, 0.0, 2 * ROBUST_SCALE)
-        return fit(r, q, FINE_ITERATIONS, 0.0, ROBUST_SCALE), r, q
+        fit(r, q, cfg.fine_iterations, 0.0, cfg.coarse_scale * robust)
+        return fit(r, q, cfg.fine_iterations, 0.0, robust), r, q
 
-    rigid = sorted(
-        (rigid_fit(2 * np.pi * k / N_HEADINGS) for k in range(N_HEADINGS)), key=lambda c: c[0]
-    )
-    out = sorted((free_fit(r, q) for _, r, q in rigid[:N_REFINED]), key=lambda c: c[0])
+    n = cfg.n_headings
+    rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
+    out = sorted((free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]), key=lambda c: c[0])
     turned = _heading(out[0][2][0]) + np.pi
     if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
         out.append(free_fit(*rigid_fit(turned)[1:]))
     best = min(out, key=lambda c: c[0])
-    for dz in (-SHIFT, SHIFT):
+    for dz in (-cfg.shift, cfg.shift):
         r, q = best[1].copy(), best[2].copy()
         r[2] += dz
         moved = free_fit(r, q)
-        if moved[0] < SHIFT_GAIN * best[0]:
+        if moved[0] < cfg.shift_gain * best[0]:
             out.append(moved)
     if guess is not None:
         r, q = guess[0].copy(), guess[1].copy()
-        fit(r, q, FINE_ITERATIONS, 0.0, 5 * ROBUST_SCALE)
+        fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)
         out.append(free_fit(r, q))
     return sorted(out, key=lambda c: c[0])
 
@@ -134,7 +129,7 @@ def _attach(arr, obs, root, quats, settings, rot, start, end):
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
             continue  # a duplicate or a reflection right next to a marker
         s, err = best_surface(z, start, end, arr.widths)
-        if err > 1.5 * settings.surface_tolerance:
+        if err > settings.attach_tolerance * settings.surface_tolerance:
             continue
         seg.append(s)
         local = rot[arr.body[s]].T @ (z - start[s])

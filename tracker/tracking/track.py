@@ -25,8 +25,7 @@ For bone parameters B (a :class:`~tracker.body.template.Skeleton`) the tracker:
 from __future__ import annotations
 
 import time
-from collections import namedtuple
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -37,49 +36,17 @@ from tracker.io.recording import Recording
 from tracker.kernels.frame import finish_frame, predict_frame
 from tracker.kernels.markers import CONFIRMED
 from tracker.tracking.initialize import initialize
+from tracker.tracking.records import Buffers, MarkerState, Motion, new_markers
+from tracker.tracking.settings import TrackerSettings, kernel_settings
 
 __all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
 
 # Weights of Eq. 4 over (f-hat, CY, UO, COV), set once for all bodies; see README
-# ("Choosing alpha") for how.
+# ("Choosing alpha") for how. A constant of the loss, not a tuning of the tracker, so not
+# in TrackerSettings (tracker.tracking.settings).
 ALPHA = (1.0, 0.14, 0.05, 0.06)
 OBJECTIVES = ("eq4", "eq3")
 TERMS = ("fhat", "cy", "uo", "cov")
-
-MIN_PAIRS = 3
-LOST_FRAMES = 10  # frames without a usable association before the body counts as lost
-
-
-@dataclass(frozen=True)
-class TrackerSettings:
-    """Tuning of the tracker; the defaults are what every benchmark uses."""
-
-    gate: float = 0.05  # m, an observation farther from every prediction stays unlabeled
-    reacquire_gate: float = 0.12  # m, the same for markers lost for more than a frame
-    n_iter: int = 2  # Gauss-Newton iterations per frame
-    damping: float = 1e-4  # keeps unobserved joints where they were
-    huber: float = 0.02  # m, residuals beyond this weigh less in the pose solve
-    limit_weight: float = 10.0  # weight of l(C_t), per rad^2 outside the limits
-    offset_rate: float = 0.05  # how fast a marker's offset follows the skin
-    max_slide: float = 0.08  # m, how far an offset may slide from where it was put on
-    skin_pull: float = 0.05  # per frame, share of a marker's way back onto its cylinder
-    surface_tolerance: float = 0.025  # m from a cylinder surface to attach a new marker
-    clearance: float = 0.03  # m from any labeled point for a point to become a marker
-    confirm_hits: int = 3  # a new marker counts once it has been seen this often
-    attach_memory: float = 1.0  # s a segment stays covered after its marker was seen
-    switch_margin: float = 0.01  # m a segment must fit better by, to take a marker
-    switch_frames: int = 50  # frames it must keep fitting better
-    rigid_ratio: float = 0.25  # a marker moves to the bone across its nearer joint when
-    rigid_frames: int = 50  # it moves this much less in that bone's frame, over this long
-    cy_cap: float = 0.1  # m, CY terms are capped at cy_cap^2 (a far ghost is one miss)
-    extra_markers: int = 20  # marker slots beyond the template's marker count
-    refit_every: int = 10  # frames between pulls of limbs towards unlabeled points
-    refit_iterations: int = 4
-    cloud_weight: float = 1.0  # weight of unlabeled points' cylinder distance in that pull
-    refit_reach: float = 0.08  # m from a cylinder surface for an unlabeled point to pull
-    soft_lost_share: float = 0.8  # labeled share of observations (at most the template's
-    # marker count) below which a frame is bad
-    soft_lost_time: float = 0.25  # s of bad frames in a row after which the tracker restarts
 
 
 @dataclass
@@ -210,7 +177,7 @@ def _associate(d2, in_use, mk, t, cfg):
         return empty, empty
     pair_obs, cols = _gated_pairs(d2, cfg.gate)
     pair_mk = in_use[cols]
-    lost = (mk.state[in_use] == CONFIRMED) & (mk.last[in_use] < t - 1)
+    lost = (mk.state[in_use] == CONFIRMED) & (mk.last[in_use] < t - cfg.reacquire_after)
     lost[cols] = False
     lost = np.flatnonzero(lost)
     left = np.ones(d2.shape[0], dtype=bool)
@@ -223,38 +190,12 @@ def _associate(d2, in_use, mk, t, cfg):
     return pair_obs.astype(np.int64), pair_mk.astype(np.int64)
 
 
-MarkerState = namedtuple(
-    "MarkerState", "seg off state hits last alt alt_n ids anchor nb nb_off rig"
-)
-KernelSettings = namedtuple(
-    "KernelSettings",
-    "gate n_iter damping huber limit_weight offset_rate skin_pull surface_tolerance clearance "
-    "confirm_hits switch_margin switch_frames cy_cap refit_every refit_iterations cloud_weight "
-    "memory recycle min_pairs refit_reach max_slide rigid_ratio rigid_frames",
-)
-
-
-def _kernel_settings(cfg: TrackerSettings, rate: float) -> KernelSettings:
-    frames = {
-        "memory": max(1, int(round(cfg.attach_memory * rate))),
-        "recycle": int(2.0 * rate),  # a marker lost this long may give its slot to a new one
-        "min_pairs": MIN_PAIRS,
-    }
-    own = {f.name: getattr(cfg, f.name) for f in fields(cfg) if f.name in KernelSettings._fields}
-    return KernelSettings(**own, **frames)
-
-
 @dataclass
 class _Body:
     """What the frame loop carries from one frame to the next."""
 
-    root: np.ndarray
-    quats: np.ndarray
-    prev_root: np.ndarray
-    prev_quats: np.ndarray
-    moving: np.ndarray
+    motion: Motion
     mk: MarkerState
-    state: np.ndarray  # [last refit frame, next marker id]
 
 
 def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
@@ -262,31 +203,17 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
     its markers seen at frame t with public ids from ``next_id``."""
     root, quats, seg0, off0 = start
     k = min(len(seg0), cap)
-    mk = MarkerState(
-        seg=np.full(cap, -1, dtype=np.int64),
-        off=np.zeros((cap, 3)),
-        state=np.zeros(cap, dtype=np.int64),
-        hits=np.zeros(cap, dtype=np.int64),
-        last=np.full(cap, -(10**9), dtype=np.int64),
-        alt=np.full(cap, -1, dtype=np.int64),
-        alt_n=np.zeros(cap, dtype=np.int64),
-        ids=np.arange(cap, dtype=np.int64),  # slot -> public marker id
-        anchor=np.zeros((cap, 3)),  # offset when the marker was put on
-        nb=np.full(cap, -1, dtype=np.int64),  # the bone across the nearer joint
-        # the marker's position in that bone's frame; for a bone no marker holds, [0] is
-        # its distance to their joint instead (tracker.kernels.markers.moves_with_neighbour)
-        nb_off=np.zeros((cap, 3)),
-        rig=np.zeros((cap, 4)),  # mean squared change in both frames, frames counted, test
-    )
+    mk = new_markers(cap)
     mk.seg[:k], mk.off[:k], mk.state[:k], mk.last[:k] = seg0[:k], off0[:k], CONFIRMED, t
     mk.anchor[:k] = off0[:k]
     mk.hits[:k] = confirm_hits
     mk.ids[:k] = np.arange(next_id, next_id + k)
-    return _Body(
+    mk.next_id[0] = max(cap, next_id + k)
+    motion = Motion(
         root=root.copy(), quats=quats.copy(), prev_root=root.copy(), prev_quats=quats.copy(),
-        moving=np.ones(len(quats), dtype=bool), mk=mk,
-        state=np.array([-(10**9), max(cap, next_id + k)], dtype=np.int64),
+        moving=np.ones(len(quats), dtype=bool), last_refit=np.array([-(10**9)], dtype=np.int64),
     )  # fmt: skip
+    return _Body(motion=motion, mk=mk)
 
 
 class _Loop:
@@ -294,10 +221,12 @@ class _Loop:
 
     def __init__(self, rec: Recording, arr: SkeletonArrays, cfg: TrackerSettings, cap: int):
         nb, ns = arr.n_bodies, arr.n_segments
-        self.pred = np.zeros((cap, 3))
         self.rec, self.cfg, self.sk = rec, cfg, arr.for_kernels()
-        self.kcfg = _kernel_settings(cfg, rec.rate)
-        self.rot, self.start, self.end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
+        self.kcfg = kernel_settings(cfg, rec.rate)
+        self.buf = Buffers(
+            rot=np.empty((nb, 3, 3)), start=np.empty((ns, 3)), end=np.empty((ns, 3)),
+            pred=np.zeros((cap, 3)),
+        )  # fmt: skip
         # a point written twice in a frame is one observation: the tracker sees it once,
         # and the repeat stays unlabeled (it must not become a second marker)
         self.repeated = rec.repeated_points
@@ -321,16 +250,11 @@ class _Loop:
         base, out_ids = self.rec.offsets[t], identities
         if rows is not None:
             base, out_ids = 0, np.full(len(rows), -1, dtype=np.int64)
-        pred = self.pred
-        d2, in_use = predict_frame(
-            body.root, body.quats, body.prev_root, body.prev_quats, body.moving, self.sk,
-            body.mk, obs, self.rot, self.start, self.end, pred,
-        )  # fmt: skip
+        d2, in_use = predict_frame(body.motion, self.sk, body.mk, obs, self.buf)
         pair_obs, pair_mk = _associate(d2, in_use, body.mk, t, self.cfg)
         n_pairs = finish_frame(
-            t, obs, pair_obs, pair_mk, body.root, body.quats, body.prev_root, body.prev_quats,
-            body.moving, self.sk, body.mk, self.kcfg, self.rot, self.start, self.end, pred,
-            base, out_ids, terms, body.state,
+            t, obs, pair_obs, pair_mk, body.motion, self.sk, body.mk, self.kcfg, self.buf, base,
+            out_ids, terms,
         )  # fmt: skip
         if rows is not None:  # the repeats are observations left unlabeled (UO)
             identities[rows] = out_ids
@@ -356,7 +280,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     lost_for, restarts = 0, []
     # points needed to start again after losing the body: half the template's markers
     n_template = int(skeleton.template.marker_counts.sum())
-    enough = max(MIN_PAIRS, n_template // 2)
+    enough = max(cfg.min_pairs, int(n_template * cfg.restart_share))
     # Partly lost (too few observations labeled for a while): start again too, waiting
     # twice as long after each such restart until the tracker holds the body for a while.
     soft = max(1, int(round(cfg.soft_lost_time * rec.rate)))
@@ -366,25 +290,25 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         n_obs = len(obs)
         if good_for >= soft:
             wait = soft
-        if (lost_for >= LOST_FRAMES or bad_for >= wait) and n_obs >= enough:  # start again
-            wait = wait * 2 if bad_for >= wait else soft
+        if (lost_for >= cfg.lost_frames or bad_for >= wait) and n_obs >= enough:  # start again
+            wait = wait * cfg.soft_lost_backoff if bad_for >= wait else soft
             bad_for, lost_for = 0, 0
-            start = initialize(arr, obs, cfg, guess=(body.root, body.quats))
-            body = _body_from(start, t, cap, int(body.state[1]), hits)
+            start = initialize(arr, obs, cfg, guess=(body.motion.root, body.motion.quats))
+            body = _body_from(start, t, cap, int(body.mk.next_id[0]), hits)
             restarts.append(t)
         n_pairs = loop.step(t, obs, rows, body, identities, terms)
-        lost_for = lost_for + 1 if n_pairs < MIN_PAIRS else 0
+        lost_for = lost_for + 1 if n_pairs < cfg.min_pairs else 0
         if n_pairs < cfg.soft_lost_share * min(n_obs, n_template):  # ghosts aside
             bad_for, good_for = bad_for + 1, 0
         else:
             bad_for, good_for = 0, good_for + 1
-        roots[t], quats_out[t] = body.root, body.quats
+        roots[t], quats_out[t] = body.motion.root, body.motion.quats
     return {
         "root": roots,
         "quats": quats_out,
         "identities": identities,
         "terms": {name: terms[:, i] for i, name in enumerate(TERMS)},
-        "n_markers": int(body.state[1]),
+        "n_markers": int(body.mk.next_id[0]),
         "restart_frames": np.array(restarts, dtype=np.int64),
     }
 
