@@ -19,6 +19,7 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
     n = h.shape[0]
     depth = anc.shape[1]
     jac = np.empty(n)
+    nz = np.empty(3 + 3 * depth, dtype=np.int64)  # the unknowns a point's row can touch
     q = np.empty(3)
     c = np.empty(3)
     nrm = np.empty(3)
@@ -39,6 +40,7 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
         jac[0], jac[1], jac[2] = -nrm[0], -nrm[1], -nrm[2]
         b = body[s]
         m = 0
+        nz[0], nz[1], nz[2] = 0, 1, 2
         while m < depth and anc[b, m] >= 0:
             a = anc[b, m]
             joint_centre(a, root, start, body_seg, c)
@@ -47,12 +49,18 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
             jac[o] = -(wy * nrm[2] - wz * nrm[1])
             jac[o + 1] = -(wz * nrm[0] - wx * nrm[2])
             jac[o + 2] = -(wx * nrm[1] - wy * nrm[0])
+            nz[3 + 3 * m], nz[4 + 3 * m], nz[5 + 3 * m] = o, o + 1, o + 2
             m += 1
-        for x in range(n):
+        # J^T W J along the chain only: every other entry of the row is zero, and adding
+        # w jac[x] * 0 changes no entry of h, so this is the dense update's result exactly
+        nnz = 3 + 3 * m
+        for a in range(nnz):
+            x = nz[a]
             if jac[x] == 0.0:
                 continue
             g[x] += w * jac[x] * r
-            for y in range(n):
+            for e in range(nnz):
+                y = nz[e]
                 h[x, y] += w * jac[x] * jac[y]
     return cost
 

@@ -1,8 +1,10 @@
-"""One frame of tracking: prediction, then everything after the assignment."""
+"""The frame loop: prediction, the gated association, the solve and everything after it,
+frame after frame until the recording ends or the tracker must start again."""
 
 import numpy as np
 from numba import njit
 
+from tracker.kernels.assign import gated_pairs
 from tracker.kernels.geometry import best_surface, cylinder_error
 from tracker.kernels.kinematics import forward_kinematics, marker_positions
 from tracker.kernels.markers import CONFIRMED, update_markers
@@ -136,3 +138,100 @@ def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, iden
     terms[t, 2] = 1.0 - labeled / obs.shape[0] if obs.shape[0] else 0.0
     terms[t, 3] = 1.0 - covered.sum() / ns
     return pair_mk.shape[0]
+
+
+@njit(cache=True)
+def associate(d2, in_use, mk, t, cfg):
+    """Observation and marker slot of every pair of frame t: the gated assignment
+    (:func:`~tracker.kernels.assign.gated_pairs`, leaving a point or a marker unpaired
+    costs the gate squared, so no pair beyond the gate displaces one within it); then
+    markers unseen for more than ``cfg.reacquire_after`` frames get a second chance at the
+    points left over, with the wider ``cfg.reacquire_gate`` (a held limb is farther from
+    where it really is). Wrong second-chance pairs are dropped after the solve
+    (:func:`finish_frame`)."""
+    if d2.shape[0] == 0 or d2.shape[1] == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    pair_obs, cols = gated_pairs(d2, cfg.gate)
+    pair_mk = in_use[cols]
+    lost = np.empty(in_use.shape[0], dtype=np.bool_)
+    for j in range(in_use.shape[0]):
+        k = in_use[j]
+        lost[j] = mk.state[k] == CONFIRMED and mk.last[k] < t - cfg.reacquire_after
+    lost[cols] = False
+    lost_j = np.flatnonzero(lost)
+    left = np.ones(d2.shape[0], dtype=np.bool_)
+    left[pair_obs] = False
+    left_i = np.flatnonzero(left)
+    if lost_j.shape[0] == 0 or left_i.shape[0] == 0:
+        return pair_obs, pair_mk
+    sub = np.empty((left_i.shape[0], lost_j.shape[0]))
+    for a in range(left_i.shape[0]):
+        for b in range(lost_j.shape[0]):
+            sub[a, b] = d2[left_i[a], lost_j[b]]
+    r2, c2 = gated_pairs(sub, cfg.reacquire_gate)
+    return (np.concatenate((pair_obs, left_i[r2])),
+            np.concatenate((pair_mk, in_use[lost_j[c2]])))  # fmt: skip
+
+
+@njit(cache=True)
+def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
+    """Track frame t of ``frames`` (a :class:`~tracker.tracking.records.Frames`): predict,
+    associate, solve, update the markers, write the frame's identities and terms. A point
+    written twice in a frame is one observation: the tracker sees it once, and the repeat
+    stays unlabeled (it must not become a second marker). Returns the observations seen
+    and the pairs used."""
+    a, b = frames.offsets[t], frames.offsets[t + 1]
+    if not frames.has_repeat[t]:
+        obs = np.ascontiguousarray(frames.points[a:b])
+        d2, in_use = predict_frame(motion, sk, mk, obs, buf)
+        pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
+        n_pairs = finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, a,
+                               identities, terms)  # fmt: skip
+        return obs.shape[0], n_pairs
+    rows = a + np.flatnonzero(~frames.repeated[a:b])
+    obs = np.empty((rows.shape[0], 3))
+    for n in range(rows.shape[0]):
+        obs[n] = frames.points[rows[n]]
+    out_ids = np.full(rows.shape[0], -1, dtype=np.int64)
+    d2, in_use = predict_frame(motion, sk, mk, obs, buf)
+    pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
+    n_pairs = finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, 0, out_ids,
+                           terms)  # fmt: skip
+    labeled = 0
+    for n in range(rows.shape[0]):  # the repeats are observations left unlabeled (UO)
+        identities[rows[n]] = out_ids[n]
+        if out_ids[n] >= 0:
+            labeled += 1
+    terms[t, 2] = 1.0 - labeled / (b - a)
+    return obs.shape[0], n_pairs
+
+
+@njit(cache=True)
+def track_frames(t, frames, motion, sk, mk, cfg, buf, out, rule, loop):
+    """Track frames t, t + 1, ... (:func:`track_frame`) into ``out`` = (identities, terms,
+    roots, quaternions) until the recording ends or the body must be found again: lost
+    (``rule.lost_frames`` frames without ``cfg.min_pairs`` pairs) or partly lost (fewer
+    than ``rule.bad_share`` of the observations, at most the template's marker count,
+    labeled for ``loop[3]`` frames in a row), when the frame holds enough points to start
+    from. ``loop`` = [lost for, bad for, good for, wait] carries over between calls.
+    Returns the frame to start again at, or the number of frames when done."""
+    identities, terms, roots, quats_out = out
+    n_t = frames.offsets.shape[0] - 1
+    while t < n_t:
+        n_obs = frames.offsets[t + 1] - frames.offsets[t]
+        if frames.has_repeat[t]:
+            n_obs -= np.count_nonzero(frames.repeated[frames.offsets[t] : frames.offsets[t + 1]])
+        if loop[2] >= rule.soft_frames:
+            loop[3] = rule.soft_frames
+        if (loop[0] >= rule.lost_frames or loop[1] >= loop[3]) and n_obs >= rule.enough:
+            return t
+        _, n_pairs = track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms)
+        loop[0] = loop[0] + 1 if n_pairs < cfg.min_pairs else 0
+        if n_pairs < rule.bad_share * min(n_obs, rule.n_template):  # ghosts aside
+            loop[1], loop[2] = loop[1] + 1, 0
+        else:
+            loop[1], loop[2] = 0, loop[2] + 1
+        roots[t] = motion.root
+        quats_out[t] = motion.quats
+        t += 1
+    return n_t

@@ -16,6 +16,8 @@ __all__ = [
     "MarkerState",
     "Motion",
     "PoseSolve",
+    "Frames",
+    "RestartRule",
     "new_markers",
 ]
 
@@ -60,11 +62,23 @@ CloudFit = namedtuple(
 # times converted to frames (memory, recycle) and the two pose solves as PoseSolve records.
 KernelSettings = namedtuple(
     "KernelSettings",
-    "gate min_pairs offset_rate tentative_rate skin_pull surface_tolerance clearance "
+    "gate reacquire_gate reacquire_after min_pairs offset_rate tentative_rate skin_pull surface_tolerance clearance "
     "confirm_hits tentative_frames switch_margin switch_frames cy_cap refit_every refit_reach "
     "memory recycle max_slide rigid_ratio rigid_frames rigid_floor functional_floor "
     "functional_ratio solve refit",
 )
+
+
+# When the frame loop hands back to Python to start again (tracker.kernels.frame.track_frames):
+# frames without min_pairs pairs after which the body is lost, bad frames in a row after
+# which a partly lost body starts again (frames; it grows after each such restart), the
+# points a restart needs, the template's marker count, and the labeled share below which a
+# frame is bad.
+RestartRule = namedtuple("RestartRule", "lost_frames soft_frames enough n_template bad_share")
+
+# The recording as the frame loop reads it: points (N, 3), the first row of every frame
+# (T + 1,), rows that repeat a point of the same frame (N,), frames that hold such a row (T,).
+Frames = namedtuple("Frames", "points offsets repeated has_repeat")
 
 
 def new_markers(cap: int) -> MarkerState:

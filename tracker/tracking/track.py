@@ -28,15 +28,14 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from tracker.body.model import SkeletonArrays
 from tracker.body.template import Skeleton
 from tracker.io.recording import Recording
-from tracker.kernels.frame import finish_frame, predict_frame
+from tracker.kernels.frame import track_frames
 from tracker.kernels.markers import CONFIRMED
 from tracker.tracking.initialize import initialize
-from tracker.tracking.records import Buffers, MarkerState, Motion, new_markers
+from tracker.tracking.records import Buffers, Frames, MarkerState, Motion, RestartRule, new_markers
 from tracker.tracking.settings import TrackerSettings, kernel_settings
 
 __all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
@@ -152,44 +151,6 @@ def track(
     return result
 
 
-def _gated_pairs(d2, gate):
-    """Rows and columns of the minimum-cost assignment in which leaving an observation or
-    a marker unpaired costs ``gate**2``, so that only pairs within the gate are made.
-
-    Plain Hungarian on ``d2`` must pair every marker when markers are fewer than
-    observations: a lost marker then takes some true point at any distance, and the marker
-    of that point takes the next, a chain that leaves good pairs behind (measured on a real
-    capture: five arm and back markers left unpaired 0.2 cm from their predictions). With
-    the cost ``min(d2 - gate**2, 0)`` a pair beyond the gate gains nothing, so the
-    assignment maximizes the summed gain of gated pairs only."""
-    rows, cols = linear_sum_assignment(np.minimum(d2 - gate**2, 0.0))
-    ok = d2[rows, cols] < gate**2
-    return rows[ok], cols[ok]
-
-
-def _associate(d2, in_use, mk, t, cfg):
-    """Gated assignment (:func:`_gated_pairs`); then markers lost for a while get a second
-    chance at the points left over, with the wider ``reacquire_gate`` (a held limb is
-    farther from where it really is). Wrong second-chance pairs are dropped by the
-    post-solve check in :func:`tracker.kernels.frame.finish_frame`."""
-    empty = np.zeros(0, dtype=np.int64)
-    if d2.size == 0:
-        return empty, empty
-    pair_obs, cols = _gated_pairs(d2, cfg.gate)
-    pair_mk = in_use[cols]
-    lost = (mk.state[in_use] == CONFIRMED) & (mk.last[in_use] < t - cfg.reacquire_after)
-    lost[cols] = False
-    lost = np.flatnonzero(lost)
-    left = np.ones(d2.shape[0], dtype=bool)
-    left[pair_obs] = False
-    left = np.flatnonzero(left)
-    if len(lost) and len(left):
-        r2, c2 = _gated_pairs(d2[np.ix_(left, lost)], cfg.reacquire_gate)
-        pair_obs = np.concatenate([pair_obs, left[r2]])
-        pair_mk = np.concatenate([pair_mk, in_use[lost[c2]]])
-    return pair_obs.astype(np.int64), pair_mk.astype(np.int64)
-
-
 @dataclass
 class _Body:
     """What the frame loop carries from one frame to the next."""
@@ -216,58 +177,36 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
     return _Body(motion=motion, mk=mk)
 
 
-class _Loop:
-    """The per-frame work of the frame loop, with its buffers."""
+def _frames(rec: Recording) -> Frames:
+    """The recording as the compiled frame loop reads it."""
+    # a point written twice in a frame is one observation: the tracker sees it once, and
+    # the repeat stays unlabeled (it must not become a second marker)
+    repeated = rec.repeated_points
+    has_repeat = np.zeros(rec.n_frames, dtype=bool)
+    at = np.flatnonzero(repeated)
+    has_repeat[np.searchsorted(rec.offsets, at, side="right") - 1] = True
+    return Frames(points=np.ascontiguousarray(rec.points, dtype=np.float64),
+                  offsets=np.asarray(rec.offsets, dtype=np.int64), repeated=repeated,
+                  has_repeat=has_repeat)  # fmt: skip
 
-    def __init__(self, rec: Recording, arr: SkeletonArrays, cfg: TrackerSettings, cap: int):
-        nb, ns = arr.n_bodies, arr.n_segments
-        self.rec, self.cfg, self.sk = rec, cfg, arr.for_kernels()
-        self.kcfg = kernel_settings(cfg, rec.rate)
-        self.buf = Buffers(
-            rot=np.empty((nb, 3, 3)), start=np.empty((ns, 3)), end=np.empty((ns, 3)),
-            pred=np.zeros((cap, 3)),
-        )  # fmt: skip
-        # a point written twice in a frame is one observation: the tracker sees it once,
-        # and the repeat stays unlabeled (it must not become a second marker)
-        self.repeated = rec.repeated_points
-        self.has_repeat = np.zeros(rec.n_frames, dtype=bool)
-        at = np.flatnonzero(self.repeated)
-        self.has_repeat[np.searchsorted(rec.offsets, at, side="right") - 1] = True
 
-    def observations(self, t):
-        """Frame t's points as the tracker sees them, and the rows they came from (None:
-        all rows of the frame, in order)."""
-        a, b = self.rec.offsets[t], self.rec.offsets[t + 1]
-        if not self.has_repeat[t]:
-            return self.rec.points[a:b], None
-        rows = a + np.flatnonzero(~self.repeated[a:b])
-        return self.rec.points[rows], rows
-
-    def step(self, t, obs, rows, body: _Body, identities, terms) -> int:
-        """Track frame t (``obs``, ``rows`` from :meth:`observations`): predict, associate,
-        solve, update the markers; writes frame t's identities and terms; returns the
-        number of pairs used."""
-        base, out_ids = self.rec.offsets[t], identities
-        if rows is not None:
-            base, out_ids = 0, np.full(len(rows), -1, dtype=np.int64)
-        d2, in_use = predict_frame(body.motion, self.sk, body.mk, obs, self.buf)
-        pair_obs, pair_mk = _associate(d2, in_use, body.mk, t, self.cfg)
-        n_pairs = finish_frame(
-            t, obs, pair_obs, pair_mk, body.motion, self.sk, body.mk, self.kcfg, self.buf, base,
-            out_ids, terms,
-        )  # fmt: skip
-        if rows is not None:  # the repeats are observations left unlabeled (UO)
-            identities[rows] = out_ids
-            n_points = self.rec.offsets[t + 1] - self.rec.offsets[t]
-            terms[t, 2] = 1.0 - np.count_nonzero(out_ids >= 0) / n_points
-        return n_pairs
+def _observations(frames: Frames, t: int) -> np.ndarray:
+    """Frame t's points as the tracker sees them (repeats left out)."""
+    a, b = frames.offsets[t], frames.offsets[t + 1]
+    if not frames.has_repeat[t]:
+        return frames.points[a:b]
+    return frames.points[a + np.flatnonzero(~frames.repeated[a:b])]
 
 
 def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings):
-    """The frame loop: two compiled calls per frame around scipy's Hungarian method."""
-    n_t, nb = rec.n_frames, arr.n_bodies
+    """The frame loop, compiled (:func:`tracker.kernels.frame.track_frames`); it hands back
+    to Python only to start again, where the start fits (:mod:`tracker.tracking.initialize`)
+    find the body anew and the pose it held competes with them."""
+    n_t, nb, ns = rec.n_frames, arr.n_bodies, arr.n_segments
     cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
-    loop = _Loop(rec, arr, cfg, cap)
+    sk, kcfg, frames = arr.for_kernels(), kernel_settings(cfg, rec.rate), _frames(rec)
+    buf = Buffers(rot=np.empty((nb, 3, 3)), start=np.empty((ns, 3)), end=np.empty((ns, 3)),
+                  pred=np.zeros((cap, 3)))  # fmt: skip
     hits = cfg.confirm_hits
     roots = np.full((n_t, 3), np.nan)
     quats_out = np.full((n_t, nb, 4), np.nan)
@@ -276,33 +215,28 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     terms[:t0, 1] = rec.counts()[:t0] * cfg.cy_cap**2
     terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
 
-    body = _body_from(initialize(arr, loop.observations(t0)[0], cfg), t0, cap, 0, hits)
-    lost_for, restarts = 0, []
+    body = _body_from(initialize(arr, _observations(frames, t0), cfg), t0, cap, 0, hits)
+    restarts = []
     # points needed to start again after losing the body: half the template's markers
     n_template = int(skeleton.template.marker_counts.sum())
     enough = max(cfg.min_pairs, int(n_template * cfg.restart_share))
     # Partly lost (too few observations labeled for a while): start again too, waiting
     # twice as long after each such restart until the tracker holds the body for a while.
     soft = max(1, int(round(cfg.soft_lost_time * rec.rate)))
-    bad_for, good_for, wait = 0, 0, soft
-    for t in range(t0, n_t):
-        obs, rows = loop.observations(t)
-        n_obs = len(obs)
-        if good_for >= soft:
-            wait = soft
-        if (lost_for >= cfg.lost_frames or bad_for >= wait) and n_obs >= enough:  # start again
-            wait = wait * cfg.soft_lost_backoff if bad_for >= wait else soft
-            bad_for, lost_for = 0, 0
-            start = initialize(arr, obs, cfg, guess=(body.motion.root, body.motion.quats))
-            body = _body_from(start, t, cap, int(body.mk.next_id[0]), hits)
-            restarts.append(t)
-        n_pairs = loop.step(t, obs, rows, body, identities, terms)
-        lost_for = lost_for + 1 if n_pairs < cfg.min_pairs else 0
-        if n_pairs < cfg.soft_lost_share * min(n_obs, n_template):  # ghosts aside
-            bad_for, good_for = bad_for + 1, 0
-        else:
-            bad_for, good_for = 0, good_for + 1
-        roots[t], quats_out[t] = body.motion.root, body.motion.quats
+    rule = RestartRule(lost_frames=cfg.lost_frames, soft_frames=soft, enough=enough,
+                       n_template=n_template, bad_share=cfg.soft_lost_share)  # fmt: skip
+    loop = np.array([0, 0, 0, soft], dtype=np.int64)  # lost for, bad for, good for, wait
+    out = (identities, terms, roots, quats_out)
+    t = track_frames(t0, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
+    while t < n_t:  # start again at frame t
+        lost_for, bad_for, good_for, wait = loop
+        loop[3] = wait * cfg.soft_lost_backoff if bad_for >= wait else soft
+        loop[0] = loop[1] = 0
+        guess = (body.motion.root, body.motion.quats)
+        start = initialize(arr, _observations(frames, t), cfg, guess=guess)
+        body = _body_from(start, t, cap, int(body.mk.next_id[0]), hits)
+        restarts.append(t)
+        t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
     return {
         "root": roots,
         "quats": quats_out,
