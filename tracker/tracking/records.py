@@ -62,7 +62,8 @@ CloudFit = namedtuple(
 # times converted to frames (memory, recycle) and the two pose solves as PoseSolve records.
 KernelSettings = namedtuple(
     "KernelSettings",
-    "gate reacquire_gate reacquire_after min_pairs offset_rate tentative_rate skin_pull surface_tolerance clearance "
+    "gate reacquire_gate reacquire_after min_pairs offset_rate tentative_rate skin_pull "
+    "surface_tolerance clearance "
     "confirm_hits tentative_frames switch_margin switch_frames cy_cap refit_every refit_reach "
     "memory recycle max_slide rigid_ratio rigid_frames rigid_floor functional_floor "
     "functional_ratio solve refit",
