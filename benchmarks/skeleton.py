@@ -2,7 +2,9 @@
 of tracking the recordings out (paper, Sections IV to VI).
 
 Instances are recordings. The search box is 0.5 to 2 times the template's values for every
-free parameter (paper, VI-A). With ``start_frame=True`` an integer start frame in
+free parameter (paper, VI-A), on a linear scale as in the paper or, with ``log_scale=True``,
+on a log scale (ConfigSpace's ``log=True``): a factor of 0.5 to 2 is symmetric in log, while
+uniform sampling on the linear box has its median at 1.25 times the template. With ``start_frame=True`` an integer start frame in
 [manual - 1000, manual + 500] joins the space (paper, VI-B): ``start_frame`` for a single
 recording, ``start_frame:<recording>`` for each of several (an evaluation on one recording
 uses its own). Cost is the number of frames tracked: deterministic, machine-independent,
@@ -32,7 +34,8 @@ class SkeletonBenchmark(Benchmark):
     (then ``template``, a built-in name or a file, must be given unless the files carry their
     true template). ``scale`` multiplies the template's lengths and widths first, so that
     the search box is centred on the subject's size; ``start_at`` fixes the start frame of
-    every recording (default: each recording's manual start, else 0)."""
+    every recording (default: each recording's manual start, else 0); ``log_scale`` puts the
+    search box on a log scale (the name gains ``-log``)."""
 
     # 2: the tracker restarts when it holds too few observations (issue 6); 3: gated
     # assignment, the half-turned fit and (at restarts) the held pose among the start fits;
@@ -53,6 +56,7 @@ class SkeletonBenchmark(Benchmark):
         template: str | None = None,
         scale: float = 1.0,
         start_at: int | None = None,
+        log_scale: bool = False,
     ):
         if objective not in ("eq4", "eq3"):
             raise ValueError(f"objective must be 'eq4' or 'eq3', got {objective!r}")
@@ -70,6 +74,7 @@ class SkeletonBenchmark(Benchmark):
 
             self.template = scale_template(self.template, scale)
         self.scale, self.start_frame, self.start_at = scale, start_frame, start_at
+        self.log_scale = bool(log_scale)
         if start_frame and start_at is not None:
             raise ValueError("start_frame=True optimizes the start frame; start_at fixes it")
         if start_at is not None:
@@ -77,7 +82,8 @@ class SkeletonBenchmark(Benchmark):
                 if not 0 <= start_at < r.n_frames:
                     raise ValueError(f"{r.name}: start frame {start_at} outside "
                                      f"0..{r.n_frames - 1}")  # fmt: skip
-        self.name = f"skeleton-{dataset}-{objective}" + ("-start" if start_frame else "")
+        self.name = (f"skeleton-{dataset}-{objective}" + ("-start" if start_frame else "")
+                     + ("-log" if self.log_scale else ""))  # fmt: skip
         self._by_name = {r.name: r for r in self.recordings}
 
     @staticmethod
@@ -116,7 +122,7 @@ class SkeletonBenchmark(Benchmark):
     def _space(self):
         defaults = self.template.default_parameters()
         params = [
-            Float(n, (0.5 * v, 2.0 * v), default=float(v))
+            Float(n, (0.5 * v, 2.0 * v), default=float(v), log=self.log_scale)
             for n, v in zip(self.template.parameter_names, defaults, strict=True)
         ]
         if self.start_frame:
@@ -161,6 +167,7 @@ class SkeletonBenchmark(Benchmark):
             "sources": {r.name: r.meta.get("source") for r in self.recordings},
             "scale": self.scale,
             "start_at": self.start_at,
+            "log_scale": self.log_scale,
         }
 
 

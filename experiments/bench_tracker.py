@@ -146,11 +146,7 @@ def _time_shares(recording, skeletons) -> dict:
     def cum(name: str) -> float:
         return sum(ct for (f, _, fn), (_, _, _, ct, _) in stats.items() if fn == name)
 
-    shares = {
-        "start_fits": cum("fits"),
-        "association": cum("predict_frame") + cum("_associate"),
-        "frame_update": cum("finish_frame"),
-    }
+    shares = {"start_fits": cum("fits"), "frame_loop": cum("track_frames")}
     shares["python_other"] = max(0.0, total - sum(shares.values()))
     return {k: round(v / total, 3) for k, v in shares.items()}
 
