@@ -4,11 +4,11 @@ of tracking the recordings out (paper, Sections IV to VI).
 Instances are recordings. The search box is 0.5 to 2 times the template's values for every
 free parameter (paper, VI-A), on a linear scale as in the paper or, with ``log_scale=True``,
 on a log scale (ConfigSpace's ``log=True``): a factor of 0.5 to 2 is symmetric in log, while
-uniform sampling on the linear box has its median at 1.25 times the template. With ``start_frame=True`` an integer start frame in
-[manual - 1000, manual + 500] joins the space (paper, VI-B): ``start_frame`` for a single
-recording, ``start_frame:<recording>`` for each of several (an evaluation on one recording
-uses its own). Cost is the number of frames tracked: deterministic, machine-independent,
-the budget axis.
+uniform sampling on the linear box has its median at 1.25 times the template.
+With ``start_frame=True`` an integer start frame in [manual - 1000, manual + 500] joins
+the space (paper, VI-B): ``start_frame`` for a single recording, ``start_frame:<recording>``
+for each of several (an evaluation on one recording uses its own). Cost is the number of
+frames tracked: deterministic, machine-independent, the budget axis.
 """
 
 from __future__ import annotations
