@@ -55,13 +55,22 @@ class StudySummary:
     evaluations: int = 0
     crashed_evaluations: int = 0
     wall_time: float = 0.0
+    frames: float = 0.0  # cost (frames tracked) of the runs that ran in this call
+    evaluation_time: float = 0.0  # their workers' seconds in evaluations
+
+    @property
+    def frames_per_s(self) -> float | None:
+        """Frames tracked per second of a worker's evaluation time (one core each)."""
+        return self.frames / self.evaluation_time if self.evaluation_time > 0 else None
 
     def line(self, name: str) -> str:
         n = len(self.finished) + len(self.skipped) + len(self.failed)
+        speed = self.frames_per_s
         return (
             f"{name}: {n} runs: {len(self.finished)} ran to the end, {len(self.skipped)} "
             f"were already done, {len(self.failed)} failed; {self.evaluations} evaluations "
             f"({self.crashed_evaluations} crashed); {self.wall_time:.0f} s"
+            + (f"; {speed:.0f} frames/s per worker" if speed is not None else "")
         )
 
 
@@ -176,10 +185,11 @@ def _describe(spec: RunSpec, r: dict) -> str:
     if r["status"] != "finished":
         return f"{where}: FAILED: {r.get('error')}"
     share = r.get("optimizer_share")
+    speed = r["spent"] / r["evaluation_time"] if r.get("evaluation_time") else 0.0
     return (
         f"{where}: {r['trials']} trials, {r['spent']:.0f} spent, best loss "
         f"{r['best_loss']:.5g}, {r['crashed_evaluations']} crashed, optimizer time "
-        f"{r['optimizer_time']:.1f} s ({100 * (share or 0):.0f}%)"
+        f"{r['optimizer_time']:.1f} s ({100 * (share or 0):.0f}%), {speed:.0f} frames/s"
     )
 
 
@@ -230,6 +240,8 @@ def run_study(
                 summary.failed[str(spec.path)] = result.get("error") or "unknown"
             summary.evaluations += result.get("trials") or 0
             summary.crashed_evaluations += result.get("crashed_evaluations") or 0
+            summary.frames += result.get("spent") or 0.0
+            summary.evaluation_time += result.get("evaluation_time") or 0.0
             bar.runs(len(summary.finished) + len(summary.failed), len(todo))
             bar.write(_describe(spec, result))
     finally:

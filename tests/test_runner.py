@@ -57,6 +57,15 @@ def test_every_run_writes_a_trace_a_run_record_and_a_result(local_run):
         assert json.loads((folder / "result.json").read_text())["status"] == "finished"
 
 
+def test_the_summary_line_reports_frames_per_second_per_worker(local_run):
+    root, study, summary = local_run
+    results = [json.loads((root / s.path / "result.json").read_text()) for s in study.runs]
+    spent = sum(r["spent"] for r in results)
+    seconds = sum(r["evaluation_time"] for r in results)
+    assert summary.frames_per_s == pytest.approx(spent / seconds)
+    assert f"{spent / seconds:.0f} frames/s per worker" in summary.line(study.name)
+
+
 def test_a_rerun_skips_finished_runs(local_run):
     root, study, _ = local_run
     before = {s.path: (root / s.path / "trace.jsonl").stat().st_mtime_ns for s in study.runs}
