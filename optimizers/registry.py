@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib
 from importlib.metadata import entry_points
 
+from bonebench.plugins import checked, load_class
 from optimizers.base import Optimizer, OptimizerError
 
 __all__ = ["available", "get_optimizer", "register"]
@@ -58,18 +59,7 @@ def get_optimizer(name: str) -> type[Optimizer]:
         return _BUILTIN[name]
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         if ep.name == name:
-            return _checked(ep.load(), name)
+            return checked(ep.load(), Optimizer, OptimizerError, name)
     if ":" in name:
-        module, _, attr = name.partition(":")
-        try:
-            cls = getattr(importlib.import_module(module), attr)
-        except (ImportError, AttributeError) as exc:
-            raise OptimizerError(f"cannot load optimizer {name!r}: {exc}") from None
-        return _checked(cls, name)
+        return load_class(name, Optimizer, OptimizerError)
     raise OptimizerError(f"unknown optimizer {name!r}; known: {', '.join(available())}")
-
-
-def _checked(cls, name):
-    if not (isinstance(cls, type) and issubclass(cls, Optimizer)):
-        raise OptimizerError(f"{name!r} is not a bonebench Optimizer subclass")
-    return cls

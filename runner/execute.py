@@ -50,21 +50,13 @@ def make_benchmark(spec: RunSpec, root: Path):
     """The benchmark a run optimizes; skeleton recordings are read from (or, if absent,
     simulated into) ``<root>/recordings/<profile>-seed<data seed>/<dataset>/``, or, for a
     set without a dataset, from the files in ``benchmark_options["recordings"]``."""
-    from benchmarks import Branin, Hartmann6, ShiftedQuadratic, SkeletonBenchmark
+    from benchmarks.registry import get_benchmark
 
-    if spec.benchmark == "branin":
-        return Branin(**spec.benchmark_options)
-    if spec.benchmark == "hartmann6":
-        return Hartmann6(**spec.benchmark_options)
-    if spec.benchmark == "shifted-quadratic":
-        return ShiftedQuadratic(**spec.benchmark_options)
-    if ":" in spec.benchmark:  # a user's Benchmark subclass, 'module:Class'
-        import importlib
-
-        module, _, attr = spec.benchmark.partition(":")
-        return getattr(importlib.import_module(module), attr)(**spec.benchmark_options)
+    cls = get_benchmark(spec.benchmark)
+    if spec.benchmark != "skeleton":  # the skeleton benchmark's recordings are the runner's
+        return cls(**spec.benchmark_options)
     if spec.dataset is None:  # the user's own recordings: benchmark_options has them
-        return SkeletonBenchmark(
+        return cls(
             "own", objective=spec.objective, start_frame=spec.start_frame,
             **spec.benchmark_options,
         )  # fmt: skip
@@ -76,7 +68,7 @@ def make_benchmark(spec: RunSpec, root: Path):
     )  # fmt: skip
     if spec.recording is not None:
         paths = [p for p in paths if p.stem == spec.recording]
-    return SkeletonBenchmark(
+    return cls(
         spec.dataset, objective=spec.objective, start_frame=spec.start_frame,
         profile=spec.profile, seed=spec.data_seed, recordings=paths, **spec.benchmark_options,
     )  # fmt: skip

@@ -15,8 +15,8 @@ Format (documented with an example in README, "Studies")::
 
     [[sets]]                    # one run set; any top-level default can be overridden here
     name = "tiny"               # folder name (default: the dataset, or the benchmark)
-    dataset = "tiny"            # benchmark = "skeleton" (default), "branin", "hartmann6",
-    profile = "small"           #   "shifted-quadratic", or "module:Class" of your own
+    dataset = "tiny"            # benchmark = "skeleton" (default), any name of
+    profile = "small"           #   benchmarks.registry, or "module:Class" of your own
     objective = "eq4"
     per_recording = false       # true: one set per recording (the start-frame study)
     start_frame = false
@@ -35,7 +35,6 @@ from bonebench.errors import BonebenchError
 
 __all__ = ["RunSpec", "Study", "StudyError", "load_study", "run_seed"]
 
-BENCHMARKS = ("skeleton", "branin", "hartmann6", "shifted-quadratic")
 _TOP_KEYS = {"name", "master_seed", "seeds", "budget", "optimizers", "optimizer_options", "sets"}
 _SET_KEYS = {
     "name", "benchmark", "dataset", "profile", "data_seed", "objective", "start_frame",
@@ -140,6 +139,7 @@ def study_from_dict(raw: dict, path: Path | None = None, name: str | None = None
     if not isinstance(options, dict) or not all(isinstance(v, dict) for v in options.values()):
         fail("optimizer_options must be tables, e.g. [optimizer_options.tpe]")
 
+    from benchmarks.registry import get_benchmark
     from optimizers.registry import get_optimizer
     from tracker.synthetic.datasets import DATASETS, PROFILES
 
@@ -152,9 +152,10 @@ def study_from_dict(raw: dict, path: Path | None = None, name: str | None = None
         if unknown:
             fail(f"{at}: unknown keys {unknown}; known: {sorted(_SET_KEYS)}")
         bench = s.get("benchmark", "skeleton")
-        if bench not in BENCHMARKS and not _loads(bench):
-            fail(f"{at}: unknown benchmark {bench!r}; known: {', '.join(BENCHMARKS)}, or a "
-                 "'module:Class' path to a Benchmark subclass")  # fmt: skip
+        try:
+            get_benchmark(bench)
+        except ValueError as exc:
+            fail(f"{at}: {exc}")
         dataset = s.get("dataset")
         profile = s.get("profile", "default")
         own = bench == "skeleton" and dataset is None and "recordings" in s.get(
@@ -216,22 +217,6 @@ def study_from_dict(raw: dict, path: Path | None = None, name: str | None = None
                     seen.add(spec.path)
                     runs.append(spec)
     return Study(name=name, path=path, master_seed=master, runs=tuple(runs))
-
-
-def _loads(path: str) -> bool:
-    """Whether ``path`` ('module:Class') names a Benchmark subclass."""
-    import importlib
-
-    from benchmarks.base import Benchmark
-
-    module, _, attr = str(path).partition(":")
-    if not attr:
-        return False
-    try:
-        cls = getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError):
-        return False
-    return isinstance(cls, type) and issubclass(cls, Benchmark)
 
 
 def _int(v, key, fail):
