@@ -6,9 +6,13 @@ A plugin subclasses :class:`Optimizer` and implements two hooks:
 * ``_tell(trial, loss, info)`` (called once per evaluated trial, in the order trials were
   asked) receives the loss.
 
-Optional: ``chooses_instances = True`` if the optimizer picks the instance of each trial
-itself (SMAC's racing); otherwise the runner evaluates every instance and tells the mean
-(Eq. 12). ``incumbent()`` defaults to the best configuration told so far.
+Declared capabilities (class attributes, read by the runner and ``fit`` through the
+registry instead of testing names): ``chooses_instances = True`` if the optimizer picks the
+instance of each trial itself; otherwise the runner evaluates every instance and tells the
+mean (Eq. 12). ``racing = True`` if it races challengers against an incumbent across
+instances (SMAC's intensification); a racing optimizer accepts ``include_default=True``,
+which starts the race from the space's default. ``incumbent()`` defaults to the best
+configuration told so far.
 The public ``ask``/``tell`` live here and validate (a NaN loss, an unknown trial, a
 configuration outside the space are clear errors), so no plugin can skip the checks.
 """
@@ -47,7 +51,8 @@ class Optimizer(ABC):
 
     name: str = "optimizer"
     primary_import: str | None = None
-    chooses_instances: bool = False
+    chooses_instances: bool = False  # picks each trial's instance (else scored on all)
+    racing: bool = False  # races against an incumbent; accepts include_default=True
 
     def __init__(self, space: ConfigurationSpace, instances=("default",), seed: int = 0, **options):
         if not isinstance(seed, int):

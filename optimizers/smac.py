@@ -34,6 +34,7 @@ class SMAC(Optimizer):
     name = "smac"
     primary_import = "smac"
     chooses_instances = True
+    racing = True
 
     def __init__(self, space, instances=("default",), seed=0, output_directory=None,
                  crash_cost=1.0, n_initial=10, include_default=False, **options):  # fmt: skip

@@ -167,10 +167,12 @@ def fit(
 
 
 def _optimizer_options(optimizer: str, n_recordings: int) -> dict:
-    """SMAC starts from the template when it races over several recordings: without it,
-    the incumbent that challengers race against may fit one take and fail the other. On
-    one recording the template's basin holds the search instead (measured, README)."""
-    if optimizer.startswith("smac") and n_recordings > 1:
+    """A racing optimizer (SMAC) starts from the template when it races over several
+    recordings: without it, the incumbent that challengers race against may fit one take
+    and fail the other. On one recording the template's basin holds the search instead."""
+    from optimizers.registry import get_optimizer
+
+    if get_optimizer(optimizer).racing and n_recordings > 1:
         return {"include_default": True}
     return {}
 

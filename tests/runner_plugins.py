@@ -38,3 +38,13 @@ class UnseededOptimizer(RandomSearch):
     def _ask(self, trial_id):
         self._space.seed(random.SystemRandom().randrange(2**31))
         return super()._ask(trial_id)
+
+
+class RacingOptimizer(RandomSearch):
+    """Random search that declares it races: ``fit`` must ask the class, not its name."""
+
+    name = "racing"
+    racing = True
+
+    def __init__(self, space, instances=("default",), seed=0, include_default=False):
+        super().__init__(space, instances, seed)

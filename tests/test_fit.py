@@ -224,3 +224,13 @@ def test_a_smac_fit_of_several_recordings_races_against_the_start_template(files
 def test_a_smac_fit_of_one_recording_searches_without_the_start_template(files, tmp_path):
     start, configs = _smac_fit_configs(files[:1], tmp_path)
     assert start not in configs
+
+
+def test_a_racing_plugin_starts_a_fit_of_several_recordings_from_the_template():
+    from runner.fit import _optimizer_options
+
+    assert _optimizer_options("tests.runner_plugins:RacingOptimizer", 2) == {
+        "include_default": True
+    }
+    assert _optimizer_options("tests.runner_plugins:RacingOptimizer", 1) == {}
+    assert _optimizer_options("random", 2) == {}

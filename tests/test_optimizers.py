@@ -175,3 +175,8 @@ def test_smac_with_include_default_evaluates_the_default_in_its_initial_design()
 
     assert default in first_configs(include_default=True)
     assert default not in first_configs()
+
+
+def test_racing_and_instance_choice_are_declared_by_the_plugin_class():
+    assert get_optimizer("smac").racing and get_optimizer("smac").chooses_instances
+    assert not get_optimizer("random").racing and not get_optimizer("tpe").chooses_instances
