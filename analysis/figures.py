@@ -1,6 +1,8 @@
 """The paper's figures and tables from validated findings: one function per item of the
 report, each writing its files into ``out`` and noting paths, captions and numbers in the
-:class:`~analysis.analyze.Findings`."""
+:class:`~analysis.analyze.Findings`. What needs tracking (Fig. 3, Fig. 4, the tracked
+frame) is read from the figure data that :mod:`runner.retrack` stored; skeletons are built
+from the body model (:mod:`tracker.body`), which is reading a template, not tracking."""
 
 from __future__ import annotations
 
@@ -8,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.analyze import SECONDS_PER_FRAME, best_run
+from analysis.analyze import SECONDS_PER_FRAME
+from runner.figure_data import FOLDER, read_data
+from runner.runs import FIGURE_OPTIMIZER, GT, GT_FIRST, MANUAL, best_run
 
 __all__ = ["fig2", "fig3", "fig4", "pictures", "table1", "table2"]
-
-GT, MANUAL, GT_FIRST = "ground truth", "manual guess", "ground truth from the first frame"
 
 
 def fig2(f, out: Path, main: dict) -> None:
@@ -65,7 +67,7 @@ def table2(f, out: Path, validator) -> None:
         spec = rs.spec
         if spec.benchmark != "skeleton" or spec.start_frame or GT not in rs.references:
             continue
-        best = best_run(rs, validator, "smac")
+        best = best_run(rs, validator, FIGURE_OPTIMIZER)
         if best is None:
             continue
         run, config, _ = best
@@ -81,43 +83,48 @@ def table2(f, out: Path, validator) -> None:
     f.numbers["table2_runs"] = who
 
 
-def _track_all(recordings, skeleton, start=None):
-    from tracker.tracking.track import track
+def _bench_template(rs):
+    """The template the set's benchmark used: its file or built-in, scaled as it was."""
+    from tracker.body.template import load_template
+    from tracker.body.template_file import scale_template
 
-    return [track(rec, skeleton, start_frame=start) for rec in recordings]
+    tpl = load_template(
+        rs.spec.benchmark_options.get("template") or rs.runs[0].benchmark["template"]
+    )
+    scale = rs.runs[0].benchmark.get("scale", 1.0)
+    return tpl if scale == 1.0 else scale_template(tpl, scale)
 
 
-def _speeds(recordings, results):
+def _data(f, key: str):
+    return read_data(f.root / FOLDER / f"{key}.npz")
+
+
+def _speeds(roots, rates):
     from analysis.smoothness import root_speed
 
-    return [root_speed(res.root, rec.rate) for rec, res in zip(recordings, results, strict=True)]
+    return [root_speed(root, rate) for root, rate in zip(roots, rates, strict=True)]
 
 
 def fig3(f, out: Path, validator, main: dict) -> None:
     """Root speed with the truth, the optimized skeleton and the first guess (per body)."""
     from analysis.smoothness import fig3_caption, plot_root_speed, speed_differences
-    from runner.execute import make_benchmark
 
     f.numbers.setdefault("fig3", {})
     for name, rs in main.items():
         if rs.spec.benchmark != "skeleton" or GT not in rs.references:
             continue
-        best = best_run(rs, validator, "smac")
-        if best is None:
+        if best_run(rs, validator, FIGURE_OPTIMIZER) is None:
             continue
-        bench = make_benchmark(rs.spec, f.root)
-        recs, tpl = bench.recordings, bench.template
-        skeletons = {GT: _skeleton(tpl, rs.references[GT]), "optimized": _skeleton(tpl, best[1])}
-        if MANUAL in rs.references:
-            skeletons["first manual guess"] = _skeleton(tpl, rs.references[MANUAL])
-        results = {k: _track_all(recs, s) for k, s in skeletons.items()}
-        speeds = {k: _speeds(recs, r) for k, r in results.items()}
-        ranges = [r.frame_range for r in results[GT]]
+        meta, arrays = _data(f, f"fig3_{name}")
+        n_recs = len(meta["recordings"])
+        speeds = {k: _speeds([arrays[f"{k}|{i}"] for i in range(n_recs)], meta["rates"])
+                  for k in meta["labels"]}  # fmt: skip
+        ranges = [tuple(r) for r in meta["ranges"]]
         diffs = {k: speed_differences(v, speeds[GT], ranges) for k, v in speeds.items() if k != GT}
         caption = fig3_caption(diffs["optimized"], diffs.get("first manual guess"))
-        t = np.arange(recs[0].n_frames) / recs[0].rate
+        t = np.arange(meta["n_frames"][0]) / meta["rates"][0]
         series = {k: (t, v[0]) for k, v in speeds.items()}
-        title = f"{name}: root speed ({recs[0].name})"
+        title = f"{name}: root speed ({meta['recordings'][0]})"
         paths = plot_root_speed(series, out / f"fig3_{name}", title=title, caption=caption)
         f.files[f"fig3_{name}"] = paths
         f.captions[f"fig3_{name}"] = caption
@@ -128,7 +135,6 @@ def fig4(f, out: Path, validator) -> None:
     """Root speed with an optimized start frame against the truth from the first and the
     manual frame, over the start-frame sets of each body."""
     from analysis.smoothness import fig4_caption, plot_root_speed, speed_differences
-    from runner.execute import make_benchmark
 
     by_dataset: dict[str, list] = {}
     for rs in f.sets.values():
@@ -136,39 +142,27 @@ def fig4(f, out: Path, validator) -> None:
             by_dataset.setdefault(rs.spec.dataset, []).append(rs)
     f.numbers.setdefault("fig4", {})
     for dataset, members in by_dataset.items():
+        if not any(best_run(rs, validator, FIGURE_OPTIMIZER) for rs in members):
+            continue  # no start-frame run of this body finished
+        meta, arrays = _data(f, f"fig4_{dataset}")
         speeds = {"optimized": [], GT_FIRST: [], GT: []}
-        ranges, starts, first_series = [], [], None
-        for rs in sorted(members, key=lambda s: s.name):
-            best = best_run(rs, validator, "smac")
-            if best is None:
-                continue
-            bench = make_benchmark(rs.spec, f.root)
-            rec, tpl = bench.recordings[0], bench.template
-            configs = {"optimized": best[1], GT_FIRST: rs.references[GT_FIRST],
-                       GT: rs.references[GT]}  # fmt: skip
-            results = {k: _track_all([rec], _skeleton(tpl, c), int(c["start_frame"]))[0]
-                       for k, c in configs.items()}  # fmt: skip
-            for k, res in results.items():
-                speeds[k].extend(_speeds([rec], [res]))
-            ranges.append(results[GT].frame_range)
-            starts.append((rec.name, int(best[1]["start_frame"]),
-                           int(rs.references[GT]["start_frame"])))  # fmt: skip
-            if first_series is None:
-                t = np.arange(rec.n_frames) / rec.rate
-                label = {"optimized": "optimized", GT_FIRST: GT_FIRST,
-                         GT: "ground truth from the manual frame"}  # fmt: skip
-                first_series = (rec.name, {
-                    f"{label[k]} (start frame {int(c['start_frame'])})": (t, speeds[k][-1])
-                    for k, c in configs.items()
-                })  # fmt: skip
-        if first_series is None:
-            continue
+        ranges, starts = [], []
+        for i, m in enumerate(meta["members"]):
+            for k in m["labels"]:
+                speeds[k].extend(_speeds([arrays[f"{i}|{k}"]], [m["rate"]]))
+            ranges.append(tuple(m["range"]))
+            starts.append((m["recording"], m["starts"]["optimized"], m["starts"][GT]))
+        first = meta["members"][0]
+        t = np.arange(first["n_frames"]) / first["rate"]
+        label = {"optimized": "optimized", GT_FIRST: GT_FIRST,
+                 GT: "ground truth from the manual frame"}  # fmt: skip
+        series = {f"{label[k]} (start frame {first['starts'][k]})": (t, speeds[k][0])
+                  for k in first["labels"]}  # fmt: skip
         d_opt = speed_differences(speeds["optimized"], speeds[GT], ranges)
         d_first = speed_differences(speeds[GT_FIRST], speeds[GT], ranges)
         caption = fig4_caption(d_opt, d_first)
-        paths = plot_root_speed(first_series[1], out / f"fig4_{dataset}",
-                                title=f"{dataset}: root speed by start frame ({first_series[0]})",
-                                caption=caption)  # fmt: skip
+        title = f"{dataset}: root speed by start frame ({first['recording']})"
+        paths = plot_root_speed(series, out / f"fig4_{dataset}", title=title, caption=caption)
         f.files[f"fig4_{dataset}"] = paths
         f.captions[f"fig4_{dataset}"] = caption
         f.numbers["fig4"][dataset] = {
@@ -180,25 +174,20 @@ def fig4(f, out: Path, validator) -> None:
 
 def pictures(f, out: Path, validator, main: dict) -> None:
     """The best skeleton of each body beside the truth, and one tracked frame."""
-    from analysis.look import draw_skeletons, draw_tracked_frame
-    from runner.execute import make_benchmark
+    from analysis.look import draw_frame_view, draw_skeletons
+    from tracker.io.frame_view import FrameView
 
     for name, rs in main.items():
         if rs.spec.benchmark != "skeleton" or GT not in rs.references:
             continue
-        best = best_run(rs, validator)
-        if best is None:
+        if best_run(rs, validator) is None:
             continue
-        run, config, _ = best
-        bench = make_benchmark(rs.spec, f.root)
-        tpl, rec = bench.template, bench.recordings[0]
-        skeleton = _skeleton(tpl, config)
-        who = f"best: {run.spec.optimizer} seed {run.spec.seed_index}"
+        meta, arrays = _data(f, f"pictures_{name}")
+        tpl = _bench_template(rs)
+        skeleton = _skeleton(tpl, meta["config"])
+        who = f"best: {meta['optimizer']} seed {meta['seed_index']}"
         paths = [draw_skeletons(skeleton, _skeleton(tpl, rs.references[GT]),
                                 out / f"skeleton_{name}.png", labels=(who, GT))]  # fmt: skip
-        result = _track_all([rec], skeleton)[0]
-        frame = (result.frame_range[0] + result.frame_range[1]) // 2
-        paths.append(
-            draw_tracked_frame(rec, result, frame, out / f"tracked_{name}.png", skeleton=skeleton)
-        )
+        view = FrameView.from_arrays(meta["view"], arrays)
+        paths.append(draw_frame_view(view, out / f"tracked_{name}.png"))
         f.files[f"pictures_{name}"] = paths

@@ -4,7 +4,8 @@ truth, for the skeleton optimized under Meyer et al.'s loss (Eq. 3) and under ou
 Both skeletons are put in the same fixed reference pose, every joint rotation identity and
 the root at the origin ("root aligned"), so the difference reflects bone parameters only,
 not tracking. The joints are the root plus every segment's end joint, as in
-``tracker.tracking.evaluate.joint_positions``.
+``tracker.tracking.evaluate.joint_positions``; the geometry is the body model's
+(:mod:`tracker.body.compare`), read here, never tracked.
 """
 
 from __future__ import annotations
@@ -15,11 +16,8 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-import numpy as np
-
 from analysis.files import write_texts
-from tracker.body.kinematics import forward_kinematics, identity_quaternions
-from tracker.body.template import Skeleton, Template
+from tracker.body.compare import joint_difference, reference_pose_joints
 
 __all__ = [
     "LOSSES",
@@ -36,41 +34,6 @@ __all__ = [
 LOSSES = (("eq3", "Meyer et al. Eq. (3)"), ("eq4", "ours Eq. (4)"))
 STATS = ("mean", "std", "max")
 MISSING = "-"
-
-
-def _same_template(a: Template, b: Template) -> bool:
-    """Same tree of segments (templates loaded twice are distinct objects)."""
-    if a is b:
-        return True
-    return (
-        a.name == b.name
-        and a.segment_names == b.segment_names
-        and np.array_equal(a.parent_index, b.parent_index)
-        and np.allclose(a.directions, b.directions)
-    )
-
-
-def reference_pose_joints(skeleton: Skeleton) -> np.ndarray:
-    """(n_segments + 1, 3) joint positions in metres: the root (origin) and every segment's
-    end, all rotations identity."""
-    tpl = skeleton.template
-    root = np.zeros(3)
-    bones = forward_kinematics(skeleton, root, identity_quaternions(tpl.n_bodies))
-    return np.concatenate([root[None, :], bones.end], axis=0)
-
-
-def joint_difference(skeleton: Skeleton, reference: Skeleton) -> dict[str, float]:
-    """Mean, standard deviation (over joints, ddof 0) and maximum of the distances between
-    corresponding joints of two skeletons in the root-aligned reference pose, in cm."""
-    if not _same_template(skeleton.template, reference.template):
-        raise ValueError(
-            f"joint_difference: skeletons of different templates "
-            f"({skeleton.template.name!r} and {reference.template.name!r}) have no "
-            f"corresponding joints"
-        )
-    d = np.linalg.norm(reference_pose_joints(skeleton) - reference_pose_joints(reference), axis=1)
-    d = 100.0 * d
-    return {"mean": float(d.mean()), "std": float(d.std()), "max": float(d.max())}
 
 
 def table2_caption() -> str:

@@ -126,9 +126,10 @@ def _bench(args) -> int:
 
 def _analyze(args) -> int:
     from analysis.analyze import analyze
+    from runner.retrack import prepare
 
-    findings = analyze(args.results, out=args.out, workers=args.workers,
-                       progress=not args.quiet)  # fmt: skip
+    tracked = prepare(args.results, workers=args.workers, progress=not args.quiet)
+    findings = analyze(args.results, out=args.out, tracked=tracked)
     for path in findings.files.get("report", []):
         print(path)
     return 0

@@ -182,8 +182,8 @@ def _best_incumbent(bench, spec, root: Path, folder: Path, progress: bool):
     recording, and the best of them. SMAC races: its incumbent may have been seen on one
     recording only, so the fit is chosen by the mean over all (Eq. 12). Losses in the
     trace are reused; the rest is tracked once and cached in ``runs/validation.jsonl``."""
-    from analysis.validate import Validator
     from runner.trace import read_trace
+    from runner.validate import Validator
 
     records = read_trace(folder / "trace.jsonl")
     seen, candidates = set(), []
@@ -214,8 +214,8 @@ def _check_observed(bench) -> None:
 
 def _finish(bench, result: dict, config: dict, validated: dict, out: Path, folder: Path):
     """Track every recording with the start template and the fit; write the files."""
-    from analysis.look import draw_skeletons
     from tracker.body.template_file import write_template
+    from tracker.io.draw_skeletons import draw_skeletons
     from tracker.tracking.track import track
 
     tpl = bench.template

@@ -29,7 +29,9 @@ def study_root(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def findings(study_root):
-    return analyze(study_root, progress=False)
+    from runner.retrack import prepare
+
+    return analyze(study_root, tracked=prepare(study_root, progress=False))
 
 
 def test_every_figure_table_and_report_file_is_written_and_not_empty(findings, study_root):
@@ -50,8 +52,8 @@ def test_every_figure_table_and_report_file_is_written_and_not_empty(findings, s
 def test_incumbents_are_scored_on_every_recording(findings):
     """SMAC's incumbents may have been seen on one recording; the curve holds the mean over
     both, equal to a fresh evaluation of the same skeleton."""
-    from analysis.runs import incumbent_changes
     from benchmarks import SkeletonBenchmark
+    from runner.runs import incumbent_changes
 
     bench = SkeletonBenchmark("tiny", profile="small")
     rs = findings.sets["tiny"]
@@ -77,8 +79,11 @@ def test_table_two_compares_eq3_and_eq4_skeletons(findings):
 
 
 def test_a_second_analysis_tracks_nothing(findings, study_root):
-    sets, validator = collect(study_root, progress=False)
-    assert validator.tracked == 0 and not validator.pending
+    from runner.validate import validate_results
+
+    _, again_validated = validate_results(study_root, progress=False)
+    assert again_validated.tracked == 0 and not again_validated.pending
+    sets, validator = collect(study_root)
     again = {n: curves_of(s, validator) for n, s in sets.items()}
     assert [c.final for c in again["tiny"]["smac"]] == [
         c.final for c in findings.curves["tiny"]["smac"]
@@ -103,7 +108,7 @@ def test_a_script_without_a_main_guard_is_told_why_the_workers_died(tmp_path):
 
     script = tmp_path / "unguarded.py"
     script.write_text(
-        "from analysis.validate import Validator\n"
+        "from runner.validate import Validator\n"
         "from runner.study import RunSpec\n"
         "spec = RunSpec(study='s', set_name='b', optimizer='random', seed_index=0, seed=0,\n"
         "               budget=1.0, benchmark='branin')\n"

@@ -1,8 +1,9 @@
-"""Validation of incumbents (issue 5, item 2): SMAC's incumbent may have been seen on only
-some recordings, so every incumbent is scored on every recording of its run set before it
-enters a curve or a table. Losses already in the traces are reused; what is missing is
-tracked once, on a process pool, and appended to ``<results>/validation.jsonl``, so a
-second analysis tracks nothing.
+"""Validation of incumbents (issue 5, item 2): a racing optimizer's incumbent may have been
+seen on only some recordings, so every incumbent is scored on every recording of its run
+set before it enters a curve or a table. Losses already in the traces are reused; what is
+missing is tracked once, on a process pool, and appended to ``<results>/validation.jsonl``,
+so a second validation tracks nothing. The reference skeletons of every set (ground truth,
+manual guess) go to ``<results>/references.json``. The analysis reads both files.
 """
 
 from __future__ import annotations
@@ -14,24 +15,14 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from pathlib import Path
 
-import numpy as np
-
+from runner.losses import ValidatedLosses, benchmark_key, config_key
+from runner.runs import GT, GT_FIRST, MANUAL, incumbent_changes, run_sets
 from runner.study import RunSpec
-from runner.trace import TraceWriter, read_trace
+from runner.trace import TraceWriter
 
-__all__ = ["Validator", "benchmark_key", "reference_configs"]
+__all__ = ["REFERENCES", "Validator", "reference_configs", "validate_results"]
 
-
-def benchmark_key(spec: RunSpec) -> str:
-    """What makes two runs' objectives the same function (the optimizer and seed do not)."""
-    fields = ("benchmark", "dataset", "profile", "data_seed", "objective", "start_frame",
-              "recording", "benchmark_options")  # fmt: skip
-    return json.dumps({f: getattr(spec, f) for f in fields}, sort_keys=True)
-
-
-def _config_key(config: dict) -> str:
-    return json.dumps(config, sort_keys=True)
-
+REFERENCES = "references.json"  # set -> label -> configuration, beside validation.jsonl
 
 _WORKER_BENCHMARKS: dict = {}
 _BROKEN_POOL = (
@@ -54,43 +45,19 @@ def _evaluate(root: str, spec_dict: dict, config: dict, instance: str) -> tuple[
     return ev.loss, ev.info
 
 
-class Validator:
-    """``need(spec, config)`` for everything to score, ``run()``, then ``loss(spec, config)``
-    (mean over the set's recordings, Eq. 12) and ``losses(spec, config)`` (per recording)."""
+class Validator(ValidatedLosses):
+    """:class:`ValidatedLosses` that can track what it lacks: ``need(spec, config)`` for
+    everything to score, then ``run()``."""
 
     def __init__(self, root: str | Path, workers: int | None = None):
-        self.root = Path(root)
-        self.cache_path = self.root / "validation.jsonl"
+        super().__init__(root)
         self.workers = workers or os.cpu_count() or 1
-        self.known: dict[tuple[str, str, str], float] = {}  # (benchmark, config, instance)
-        self.instances: dict[str, tuple[str, ...]] = {}
-        self.specs: dict[str, RunSpec] = {}
         self.pending: dict[tuple[str, str, str], dict] = {}
         self.tracked = 0  # evaluations this validator ran itself
-        for r in read_trace(self.cache_path):
-            self.known[(r["benchmark"], r["config_key"], r["instance"])] = r["loss"]
-
-    # ----- what is known already ------------------------------------------------------------
-    def learn(self, spec: RunSpec, instances, records: list[dict]) -> None:
-        """Per-recording losses that a run's trace holds already."""
-        key = benchmark_key(spec)
-        self.instances[key] = tuple(instances)
-        self.specs.setdefault(key, spec)
-        for r in records:
-            if r["status"] != "ok":
-                continue
-            ck = _config_key(r["config"])
-            if r["instance"] is not None:
-                self.known[(key, ck, r["instance"])] = r["loss"]
-            elif "instances" in r["info"]:
-                for name, per in r["info"]["instances"].items():
-                    self.known[(key, ck, name)] = per["loss"]
-            elif len(instances) == 1:
-                self.known[(key, ck, instances[0])] = r["loss"]
 
     def need(self, spec: RunSpec, config: dict) -> None:
         key = benchmark_key(spec)
-        ck = _config_key(config)
+        ck = config_key(config)
         for inst in self.instances[key]:
             if (key, ck, inst) not in self.known:
                 self.pending[(key, ck, inst)] = config
@@ -133,17 +100,6 @@ class Validator:
             bar.close()
         return len(todo)
 
-    # ----- answers -----------------------------------------------------------------------
-    def losses(self, spec: RunSpec, config: dict) -> dict[str, float]:
-        key, ck = benchmark_key(spec), _config_key(config)
-        missing = [i for i in self.instances[key] if (key, ck, i) not in self.known]
-        if missing:
-            raise KeyError(f"{spec.set_name}: not validated on {missing}; call need() and run()")
-        return {i: self.known[(key, ck, i)] for i in self.instances[key]}
-
-    def loss(self, spec: RunSpec, config: dict) -> float:
-        return float(np.mean(list(self.losses(spec, config).values())))
-
 
 def reference_configs(spec: RunSpec, root: str | Path) -> dict[str, dict]:
     """The skeletons every curve is compared with, as configurations of ``spec``'s space:
@@ -160,18 +116,17 @@ def reference_configs(spec: RunSpec, root: str | Path) -> dict[str, dict]:
     out = {}
     true_skeleton = truth.skeleton() if truth is not None else None
     if true_skeleton is not None:
-        out["ground truth"] = tpl.parameter_dict(tpl.parameters_of(true_skeleton))
+        out[GT] = tpl.parameter_dict(tpl.parameters_of(true_skeleton))
     manual = tpl.manual_guess_parameters()
     if manual is not None:
-        out["manual guess"] = tpl.parameter_dict(manual)
+        out[MANUAL] = tpl.parameter_dict(manual)
     out = {k: {n: float(v) for n, v in c.items()} for k, c in out.items()}
     if spec.start_frame:
         hp = bench.configuration_space()["start_frame"]
         for c in out.values():
             c["start_frame"] = int(hp.default_value)
-        if "ground truth" in out:
-            out["ground truth from the first frame"] = {**out["ground truth"],
-                                                        "start_frame": int(hp.lower)}  # fmt: skip
+        if GT in out:
+            out[GT_FIRST] = {**out[GT], "start_frame": int(hp.lower)}
     return {k: c for k, c in out.items() if _inside(bench, c)}
 
 
@@ -184,3 +139,26 @@ def _inside(bench, config) -> bool:
     except ConfigurationError:
         return False
     return True
+
+
+def validate_results(root: str | Path, workers: int | None = None, progress: bool = True):
+    """Every incumbent and reference skeleton of the study in ``root`` scored on every
+    recording of its set; writes ``references.json``. Returns (sets, validator)."""
+    root = Path(root)
+    sets = run_sets(root)
+    validator = Validator(root, workers=workers)
+    for rs in sets.values():
+        for r in rs.runs:
+            validator.learn(r.spec, rs.instances, r.records)
+        for r in rs.runs:
+            for _, config in incumbent_changes(r.records):
+                validator.need(r.spec, config)
+        if rs.spec.benchmark == "skeleton":
+            rs.references = reference_configs(rs.spec, root)
+            for config in rs.references.values():
+                validator.need(rs.spec, config)
+    (root / REFERENCES).write_text(
+        json.dumps({n: rs.references for n, rs in sets.items()}, indent=1) + "\n"
+    )
+    validator.run(progress=progress)
+    return sets, validator

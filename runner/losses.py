@@ -1,0 +1,68 @@
+"""Validated losses, read only: what the traces and ``<results>/validation.jsonl`` know of a
+(configuration, recording). The analysis asks here; :mod:`runner.validate` adds the
+tracking of what is missing."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from runner.study import RunSpec
+from runner.trace import read_trace
+
+__all__ = ["ValidatedLosses", "benchmark_key", "config_key"]
+
+
+def benchmark_key(spec: RunSpec) -> str:
+    """What makes two runs' objectives the same function (the optimizer and seed do not)."""
+    fields = ("benchmark", "dataset", "profile", "data_seed", "objective", "start_frame",
+              "recording", "benchmark_options")  # fmt: skip
+    return json.dumps({f: getattr(spec, f) for f in fields}, sort_keys=True)
+
+
+def config_key(config: dict) -> str:
+    return json.dumps(config, sort_keys=True)
+
+
+class ValidatedLosses:
+    """``learn(spec, instances, records)`` from every trace, then ``loss(spec, config)``
+    (mean over the set's recordings, Eq. 12) and ``losses(spec, config)`` (per recording)."""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self.cache_path = self.root / "validation.jsonl"
+        self.known: dict[tuple[str, str, str], float] = {}  # (benchmark, config, instance)
+        self.instances: dict[str, tuple[str, ...]] = {}
+        self.specs: dict[str, RunSpec] = {}
+        for r in read_trace(self.cache_path):
+            self.known[(r["benchmark"], r["config_key"], r["instance"])] = r["loss"]
+
+    def learn(self, spec: RunSpec, instances, records: list[dict]) -> None:
+        """Per-recording losses that a run's trace holds already."""
+        key = benchmark_key(spec)
+        self.instances[key] = tuple(instances)
+        self.specs.setdefault(key, spec)
+        for r in records:
+            if r["status"] != "ok":
+                continue
+            ck = config_key(r["config"])
+            if r["instance"] is not None:
+                self.known[(key, ck, r["instance"])] = r["loss"]
+            elif "instances" in r["info"]:
+                for name, per in r["info"]["instances"].items():
+                    self.known[(key, ck, name)] = per["loss"]
+            elif len(instances) == 1:
+                self.known[(key, ck, instances[0])] = r["loss"]
+
+    def losses(self, spec: RunSpec, config: dict) -> dict[str, float]:
+        key, ck = benchmark_key(spec), config_key(config)
+        missing = [i for i in self.instances[key] if (key, ck, i) not in self.known]
+        if missing:
+            raise KeyError(f"{spec.set_name}: not validated on {missing}; validate first "
+                           "(runner.validate.validate_results, or bonebench analyze)")  # fmt: skip
+        return {i: self.known[(key, ck, i)] for i in self.instances[key]}
+
+    def loss(self, spec: RunSpec, config: dict) -> float:
+        return float(np.mean(list(self.losses(spec, config).values())))
