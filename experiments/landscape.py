@@ -142,7 +142,7 @@ def landscape(
     on every core. ``seed`` is the simulation seed of the recordings and of the directions;
     ``oracle`` tracks with the true association (each observation paired with its true
     marker), so only the solve and the loss remain."""
-    from analysis.table2 import joint_difference
+    from tracker.body.compare import joint_difference
 
     out = {
         "benchmark": "landscape",
