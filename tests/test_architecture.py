@@ -45,9 +45,10 @@ def test_no_module_imports_a_later_stage():
         own = _stage(module)
         for imported, line in _imports(path):
             stage = _stage(imported)
-            if module.startswith("tracker.kernels") and stage is not None:
+            if (module.startswith("tracker.kernels") and stage is not None
+                    and not imported.startswith("tracker.kernels")):  # fmt: skip
                 wrong.append(f"{path.relative_to(ROOT)}:{line} {imported} (kernels import "
-                             "nothing of the project)")  # fmt: skip
+                             "nothing of the project but kernels)")  # fmt: skip
             elif stage is not None and stage > own:
                 wrong.append(f"{path.relative_to(ROOT)}:{line} imports {imported}")
             elif module.startswith("analysis") and stage in (1, 2, 3, 4) and not any(
