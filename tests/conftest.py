@@ -9,7 +9,10 @@ from pathlib import Path
 
 import pytest
 
-REAL_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+TESTS = Path(__file__).resolve().parent
+ROOT = TESTS.parent  # the project
+DATA = TESTS / "data"  # files the tests read
+REAL_DATA = ROOT.parent / "shared" / "data" / "real"
 
 
 @pytest.fixture(scope="session")

@@ -3,13 +3,13 @@
 import dataclasses
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from bonebench.errors import TemplateError
+from tests.conftest import DATA
 from tracker.body.asf import read_asf
 from tracker.body.kinematics import forward_kinematics, identity_quaternions
 from tracker.body.template import load_template
@@ -18,7 +18,7 @@ from tracker.synthetic.simulate import simulate_recording
 from tracker.tracking.evaluate import labeling_accuracy
 from tracker.tracking.track import track
 
-EXAMPLE = Path(__file__).parent / "data" / "example.asf"
+EXAMPLE = DATA / "example.asf"
 UNIT = 0.0254 / 0.45  # metres per file unit of a CMU-style file (length 0.45)
 
 

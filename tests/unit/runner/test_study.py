@@ -1,12 +1,11 @@
 """Study files: what they expand to, and the errors a wrong one gives."""
 
-from pathlib import Path
-
 import pytest
 
 from runner.study import StudyError, load_study, run_seed, study_from_dict
+from tests.conftest import ROOT
 
-STUDIES = Path(__file__).resolve().parents[1] / "studies"
+STUDIES = ROOT / "studies"
 
 
 def _raw(**top):

@@ -118,7 +118,7 @@ def test_a_script_without_a_main_guard_is_told_why_the_workers_died(tmp_path):
         "v.run(progress=False)\n"
     )
     (tmp_path / "results").mkdir()
-    repo = Path(__file__).resolve().parents[1]
+    repo = Path(__file__).resolve().parents[2]
     done = subprocess.run(
         [sys.executable, str(script)], cwd=repo, capture_output=True, text=True, timeout=300,
         env={"PYTHONPATH": str(repo), "PATH": "/usr/bin:/bin"},

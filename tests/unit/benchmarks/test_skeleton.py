@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from benchmarks import Branin, ConfigurationError, Hartmann6, ShiftedQuadratic, SkeletonBenchmark
+from tests.conftest import ROOT
 
 
 @pytest.fixture(scope="module")
@@ -117,11 +118,10 @@ def test_builtin_benchmarks_are_found_by_name():
 
 def test_pyproject_declares_the_builtin_table_as_entry_points():
     import tomllib
-    from pathlib import Path
 
     from benchmarks.registry import BUILTIN, ENTRY_POINT_GROUP
 
-    project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert project["project"]["entry-points"][ENTRY_POINT_GROUP] == BUILTIN
 
 

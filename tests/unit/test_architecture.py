@@ -4,7 +4,7 @@ rules"): a module may import its own stage and earlier ones, never a later one."
 import ast
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 # Stage order; a module belongs to the longest prefix that names it.
 STAGES = {
     "bonebench.errors": 0, "bonebench.plugins": 0, "bonebench": 0, "tracker": 1,

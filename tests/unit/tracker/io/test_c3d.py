@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 
 from bonebench.errors import RecordingError
+from tests.conftest import REAL_DATA
 from tracker.io.c3d import read_c3d
 from tracker.io.recording import read_recording
 
 ezc3d = pytest.importorskip("ezc3d")
 
-REAL_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+REAL_DIR = REAL_DATA
 REAL_FRAMES = {  # from the table in REAL_DIR / README.md
     "01_01.c3d": 2751,
     "85_02.c3d": 810,

@@ -11,7 +11,6 @@ meets one shows up as an XPASS failure.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 
@@ -26,9 +25,10 @@ from experiments.real_validation import (  # noqa: E402
     validate_file,
     validate_real,
 )
+from tests.conftest import DATA, REAL_DATA
 from tracker.body.template import load_template  # noqa: E402
 
-REAL_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
+REAL_DIR = REAL_DATA
 FRAMES = {  # from the table in REAL_DIR / README.md
     "01_01": 2751,
     "85_02": 810,
@@ -39,7 +39,7 @@ FRAMES = {  # from the table in REAL_DIR / README.md
 }
 HDM = "HDM_mm_01-02_03_120"
 SMALL = "cmu_dribble_shoot_basketball"
-FITTED_DIR = Path(__file__).parent / "data" / "fitted"
+FITTED_DIR = DATA / "fitted"
 FITTED = {  # file -> the fit of its subject (make fit-real)
     "01_01": "01",
     "85_02": "85",

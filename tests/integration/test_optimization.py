@@ -10,7 +10,7 @@ from benchmarks import Branin, Hartmann6
 from optimizers import OptimizerError, available, get_optimizer, register
 from optimizers.loop import optimize
 from optimizers.random_search import RandomSearch
-from tests.conftest import map_on_both_cores
+from tests.conftest import ROOT, map_on_both_cores
 
 SEEDS = (0, 1, 2, 3, 4)
 
@@ -135,9 +135,8 @@ def test_unknown_optimizer_name_lists_the_known_ones():
 
 
 def test_the_plugin_page_example_runs_as_written(tmp_path, monkeypatch):
-    from pathlib import Path
 
-    page = (Path(__file__).resolve().parents[1] / "docs" / "plugins.md").read_text()
+    page = (ROOT / "docs" / "plugins.md").read_text()
     code = page.split("```python\n", 1)[1].split("```", 1)[0]
     assert len(code.splitlines()) < 60
     (tmp_path / "page_plugin.py").write_text(code)
