@@ -9,14 +9,13 @@ import numpy as np
 import pytest
 
 from bonebench.cli import main
-from runner.fit import FitError, fit, standing_height
+from runner.fit import FitError, fit
 from tracker.body.template import load_template
 from tracker.io.recording import save_recording
 from tracker.synthetic.simulate import simulate_recording
 from tracker.tracking.track import track
 
 ezc3d = pytest.importorskip("ezc3d")
-
 BUDGET = 16 * 800  # frames: about 16 evaluations of both tiny recordings
 
 
@@ -54,6 +53,17 @@ def fitted(files, tmp_path_factory):
     outcome = fit("tiny", files, out, optimizer="random", budget_frames=BUDGET, seed=3,
                   scale=1.3, progress=False)  # fmt: skip
     return out, outcome
+
+
+def _smac_fit_configs(files, out) -> tuple[dict, list[dict]]:
+    """The start template's configuration, and every configuration a short SMAC fit tried."""
+    from benchmarks import SkeletonBenchmark
+    from runner.trace import read_trace
+
+    fit("tiny", files, out, optimizer="smac", budget_frames=14 * 320, progress=False)
+    bench = SkeletonBenchmark("own", recordings=[str(f) for f in files], template="tiny")
+    start = dict(bench.configuration_space().get_default_configuration())
+    return start, [r["config"] for r in read_trace(out / "runs/fit/smac/0/trace.jsonl")]
 
 
 def test_fit_lowers_the_loss_of_a_wrongly_scaled_template(fitted):
@@ -124,14 +134,6 @@ def test_auto_start_frame_is_optimized_per_recording(files, tmp_path):
     for name, frame in o.start_frames.items():
         assert o.config[f"start_frame:{name}"] == frame
         assert o.fitted[name]["start_frame"] == frame
-
-
-def test_height_scales_a_human_template_to_the_subject():
-    from runner.fit import _scale
-
-    male = load_template("human_male")
-    assert standing_height(male) == pytest.approx(1.741, abs=0.01)
-    assert _scale(male, 1.80, None) == pytest.approx(1.80 / standing_height(male))
 
 
 @pytest.mark.parametrize(
@@ -205,17 +207,6 @@ def test_an_animal_template_on_a_human_reports_its_own_poor_fit(tmp_path):
     assert o.fitted_loss > 3 * human
 
 
-def _smac_fit_configs(files, out) -> tuple[dict, list[dict]]:
-    """The start template's configuration, and every configuration a short SMAC fit tried."""
-    from benchmarks import SkeletonBenchmark
-    from runner.trace import read_trace
-
-    fit("tiny", files, out, optimizer="smac", budget_frames=14 * 320, progress=False)
-    bench = SkeletonBenchmark("own", recordings=[str(f) for f in files], template="tiny")
-    start = dict(bench.configuration_space().get_default_configuration())
-    return start, [r["config"] for r in read_trace(out / "runs/fit/smac/0/trace.jsonl")]
-
-
 def test_a_smac_fit_of_several_recordings_races_against_the_start_template(files, tmp_path):
     start, configs = _smac_fit_configs(files, tmp_path)
     assert start in configs
@@ -224,13 +215,3 @@ def test_a_smac_fit_of_several_recordings_races_against_the_start_template(files
 def test_a_smac_fit_of_one_recording_searches_without_the_start_template(files, tmp_path):
     start, configs = _smac_fit_configs(files[:1], tmp_path)
     assert start not in configs
-
-
-def test_a_racing_plugin_starts_a_fit_of_several_recordings_from_the_template():
-    from runner.fit import _optimizer_options
-
-    assert _optimizer_options("tests.runner_plugins:RacingOptimizer", 2) == {
-        "include_default": True
-    }
-    assert _optimizer_options("tests.runner_plugins:RacingOptimizer", 1) == {}
-    assert _optimizer_options("random", 2) == {}

@@ -63,12 +63,3 @@ def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_every_one(
             moved.append(loss(c))
         rises.append(np.mean(moved) > base)
     assert all(rises), [n for n, r in zip(tpl.parameter_names, rises, strict=True) if not r]
-
-
-@pytest.mark.parametrize("dataset", ["sheep", "female", "male"])
-def test_full_length_recording_is_tracked_without_losing_the_body(dataset):
-    rec = simulate_recording(dataset, 0, "full", seed=0)
-    assert rec.n_frames >= 6000
-    res = track(rec, rec.truth.skeleton())
-    assert res.truth["root_within_5cm"] >= 0.99
-    assert res.reinitializations == 0

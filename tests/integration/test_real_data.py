@@ -15,13 +15,11 @@ import math
 import pytest
 
 pytest.importorskip("ezc3d")
-
 from experiments.real_validation import (  # noqa: E402
     BAR,
     bars,
     format_table,
     ghost_sources,
-    seed_spread,
     validate_file,
     validate_real,
 )
@@ -48,9 +46,13 @@ FITTED = {  # file -> the fit of its subject (make fit-real)
     "cmu_02_05": "02",
     SMALL: "dribble",
 }
+
+
 # Measured with the fitted templates, seed 0: purity where it misses the bar; frames not
 # lost and re-initializations of every file
 PURITY_MISSED: dict[str, str] = {}  # every file meets the purity bar at seed 0
+
+
 LOSS_MEASURED = {
     "01_01": (1.0, 1),
     "85_02": (1.0, 0),
@@ -86,6 +88,14 @@ def _row(rows, stem):
     return rows[stem]
 
 
+def _xfail_unless_met(stem, missed: dict[str, str]):
+    """A strict xfail for a file whose bar the fitted template misses."""
+    if stem in missed:
+        reason = f"{stem}: measured {missed[stem]} with its fitted template, seed 0"
+        return pytest.param(stem, marks=pytest.mark.xfail(strict=True, reason=reason))
+    return stem
+
+
 @pytest.mark.parametrize("stem", FRAMES)
 def test_scores_are_computed_and_sane(rows, stem):
     r = _row(rows, stem)
@@ -116,19 +126,6 @@ def test_table_has_a_row_per_file(rows):
     assert all(line.count("|") == table[0].count("|") for line in table)
 
 
-def test_seed_spread_gives_mean_min_and_max_per_file():
-    rows = [
-        {"file": "a", "seed": s, "purity": p, "labeled_share": 0.5, "frames_without_loss": f,
-         "reinitializations": n, "no_lost_track": f == 1.0}
-        for s, p, f, n in [(0, 0.9, 1.0, 0), (1, 1.0, 0.8, 4)]
-    ]  # fmt: skip
-    (item,) = seed_spread(rows)
-    assert item["seeds"] == [0, 1]
-    assert item["purity"] == pytest.approx((0.95, 0.9, 1.0))
-    assert item["frames_without_loss"] == pytest.approx((0.9, 0.8, 1.0))
-    assert item["reinitializations"] == (2.0, 0.0, 4.0) and item["no_lost_track"] == 1
-
-
 def test_hdm_ghosts_are_exact_copies():
     path = REAL_DIR / f"{HDM}.c3d"
     if not path.is_file():
@@ -151,14 +148,6 @@ def test_skeleton_per_file_by_mapping_or_function(rows, skeletons, tmp_path):
             a, b = r[key], same[key]
             assert a == b or (math.isnan(a) and math.isnan(b)), key
     assert same["purity"] == rows[SMALL]["purity"]
-
-
-def _xfail_unless_met(stem, missed: dict[str, str]):
-    """A strict xfail for a file whose bar the fitted template misses."""
-    if stem in missed:
-        reason = f"{stem}: measured {missed[stem]} with its fitted template, seed 0"
-        return pytest.param(stem, marks=pytest.mark.xfail(strict=True, reason=reason))
-    return stem
 
 
 @pytest.mark.parametrize("stem", [_xfail_unless_met(s, PURITY_MISSED) for s in FRAMES])

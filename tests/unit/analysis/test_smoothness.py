@@ -1,12 +1,10 @@
-"""analysis.smoothness (Fig. 3/4: root speed and its difference to ground truth) and
-analysis.look (skeleton and tracked-frame pictures)."""
+"""analysis.smoothness (Fig. 3/4: root speed and its difference to ground truth)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from analysis.look import draw_skeletons, draw_tracked_frame
 from analysis.smoothness import (
     fig3_caption,
     fig4_caption,
@@ -14,7 +12,6 @@ from analysis.smoothness import (
     root_speed,
     speed_differences,
 )
-from tracker.body.template import load_template
 from tracker.synthetic.simulate import simulate_recording
 from tracker.tracking.track import track
 
@@ -127,27 +124,3 @@ def test_captions_give_both_differences_in_the_papers_form():
     c4 = fig4_caption((0.0343, 0.0571), (0.0635, 0.0939))
     assert "0.0635 +- 0.0939 m/s (started at the first frame)" in c4
     assert "0.0343 +- 0.0571 m/s (optimized skeleton)" in c4
-
-
-def test_draw_skeletons_writes_nonempty_png(tmp_path):
-    tpl = load_template("sheep")
-    guess = tpl.skeleton(tpl.manual_guess_parameters())
-    out = draw_skeletons(guess, tpl.skeleton(), tmp_path / "sk.png", ("first guess", "template"))
-    assert out == tmp_path / "sk.png"
-    data = out.read_bytes()
-    assert data.startswith(PNG_SIGNATURE) and len(data) > 1000
-
-
-def test_draw_skeletons_refuses_skeletons_of_different_templates(tmp_path):
-    with pytest.raises(ValueError, match="different templates"):
-        draw_skeletons(
-            load_template("sheep").skeleton(), load_template("tiny").skeleton(), tmp_path / "x"
-        )
-
-
-def test_draw_tracked_frame_writes_nonempty_png(tracked, tmp_path):
-    rec, true_sk, res_true, _, _ = tracked
-    frame = rec.n_frames // 2
-    out = draw_tracked_frame(rec, res_true, frame, tmp_path / "frame.png", skeleton=true_sk)
-    data = out.read_bytes()
-    assert data.startswith(PNG_SIGNATURE) and len(data) > 1000

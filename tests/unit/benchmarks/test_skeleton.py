@@ -1,10 +1,10 @@
-"""The benchmark interface: spaces, validation, instances, deterministic cost."""
+"""benchmarks.skeleton: the skeleton benchmark's search box, start frames and deterministic
+cost."""
 
 import numpy as np
 import pytest
 
-from benchmarks import Branin, ConfigurationError, Hartmann6, ShiftedQuadratic, SkeletonBenchmark
-from tests.conftest import ROOT
+from benchmarks import SkeletonBenchmark
 
 
 @pytest.fixture(scope="module")
@@ -12,45 +12,14 @@ def tiny():
     return SkeletonBenchmark("tiny", profile="small")
 
 
-def test_branin_and_hartmann6_reach_their_known_minima():
-    assert Branin().evaluate({"x1": np.pi, "x2": 2.275}).loss == pytest.approx(0.397887, abs=1e-5)
-    x = [0.20169, 0.150011, 0.476874, 0.275332, 0.311652, 0.6573]
-    h = Hartmann6().evaluate({f"x{i}": v for i, v in enumerate(x)})
-    assert h.loss == pytest.approx(-3.32237, abs=1e-4)
-
-
-def test_evaluation_has_hpobench_shape():
-    d = Branin().evaluate({"x1": 0.0, "x2": 0.0}).as_dict()
-    assert set(d) == {"function_value", "cost", "info"} and d["cost"] == 1.0
-    assert d["info"]["cpu_time"] >= 0.0
-
-
-@pytest.mark.parametrize(
-    "config, message",
-    [
-        ({"x1": 0.0}, "missing parameters \\['x2'\\]"),
-        ({"x1": 0.0, "x2": 0.0, "x3": 1.0}, "unknown parameters \\['x3'\\]"),
-        ({"x1": 11.0, "x2": 0.0}, "x1=11.0 outside \\[-5.0, 10.0\\]"),
-        ({"x1": float("nan"), "x2": 0.0}, "x1=nan outside"),
-    ],
-)
-def test_bad_configurations_are_clear_errors(config, message):
-    with pytest.raises(ConfigurationError, match=message):
-        Branin().evaluate(config)
-
-
-def test_no_instance_means_the_mean_over_instances():
-    q = ShiftedQuadratic(n_instances=4, dim=2, seed=1)
-    cfg = {"x0": 0.1, "x1": -0.2}
-    each = [q.evaluate(cfg, instance=i).loss for i in q.instances]
-    both = q.evaluate(cfg)
-    assert both.loss == pytest.approx(np.mean(each))
-    assert both.cost == 4.0 and set(both.info["instances"]) == set(q.instances)
-
-
-def test_unknown_instance_is_a_clear_error():
-    with pytest.raises(ConfigurationError, match="unknown instance 'q9'"):
-        ShiftedQuadratic(n_instances=2).evaluate({"x0": 0, "x1": 0, "x2": 0}, instance="q9")
+def _median_ratio(log_scale: bool) -> float:
+    bench = SkeletonBenchmark("tiny", profile="small", log_scale=log_scale)
+    space = bench.configuration_space()
+    space.seed(0)
+    names = bench.template.parameter_names
+    b0 = bench.template.default_parameters()
+    samples = np.array([[c[n] for n in names] for c in space.sample_configuration(2000)])
+    return float(np.median(samples / b0))
 
 
 def test_skeleton_space_is_half_to_twice_the_template():
@@ -109,52 +78,18 @@ def test_skeleton_default_configuration_beats_a_bad_one(tiny):
     assert good.loss < bad.loss
 
 
-def test_builtin_benchmarks_are_found_by_name():
-    from benchmarks.registry import get_benchmark
-
-    assert get_benchmark("branin") is Branin
-    assert get_benchmark("skeleton") is SkeletonBenchmark
+def test_linear_box_samples_have_their_median_at_one_and_a_quarter_times_the_template():
+    assert _median_ratio(False) == pytest.approx(1.25, abs=0.03)
 
 
-def test_pyproject_declares_the_builtin_table_as_entry_points():
-    import tomllib
-
-    from benchmarks.registry import BUILTIN, ENTRY_POINT_GROUP
-
-    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    assert project["project"]["entry-points"][ENTRY_POINT_GROUP] == BUILTIN
+def test_log_box_samples_have_their_median_at_the_template():
+    assert _median_ratio(True) == pytest.approx(1.0, abs=0.03)
 
 
-def test_a_benchmark_published_as_an_entry_point_is_found(monkeypatch):
-    from importlib.metadata import EntryPoint
-
-    from benchmarks import registry
-    from tests.runner_plugins import CrashingBranin
-
-    published = EntryPoint(
-        "crashy", "tests.runner_plugins:CrashingBranin", registry.ENTRY_POINT_GROUP
-    )
-    monkeypatch.setattr(registry, "entry_points", lambda group: [published])
-    assert "crashy" in registry.available()
-    assert registry.get_benchmark("crashy") is CrashingBranin
-
-
-def test_a_benchmark_is_found_by_module_path():
-    from benchmarks.registry import get_benchmark
-    from tests.runner_plugins import CrashingBranin
-
-    assert get_benchmark("tests.runner_plugins:CrashingBranin") is CrashingBranin
-
-
-def test_an_unknown_benchmark_name_lists_the_known_ones():
-    from benchmarks.registry import BenchmarkError, get_benchmark
-
-    with pytest.raises(BenchmarkError, match="unknown benchmark 'rosenbrock'; known: skeleton"):
-        get_benchmark("rosenbrock")
-
-
-def test_a_class_that_is_no_benchmark_is_refused():
-    from benchmarks.registry import BenchmarkError, get_benchmark
-
-    with pytest.raises(BenchmarkError, match="not a bonebench Benchmark"):
-        get_benchmark("tests.runner_plugins:CrashingOptimizer")
+def test_log_box_keeps_the_paper_bounds_and_names_itself():
+    bench = SkeletonBenchmark("tiny", profile="small", log_scale=True)
+    b0 = bench.template.default_parameters()
+    for name, v in zip(bench.template.parameter_names, b0, strict=True):
+        hp = bench.configuration_space()[name]
+        assert hp.log and hp.lower == pytest.approx(0.5 * v) and hp.upper == pytest.approx(2 * v)
+    assert bench.name.endswith("-log") and bench.meta["log_scale"] is True

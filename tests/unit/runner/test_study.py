@@ -79,43 +79,6 @@ def test_a_broken_study_file_is_named_in_the_error(tmp_path):
         load_study(tmp_path / "missing.toml")
 
 
-def test_bonebench_run_on_a_missing_study_says_so_and_exits_2(tmp_path, capsys):
-    from bonebench.cli import main
-
-    assert main(["run", str(tmp_path / "nope.toml"), "--quiet"]) == 2
-    assert "nope.toml: no such study file" in capsys.readouterr().err
-
-
-def test_bonebench_analyze_on_an_empty_folder_says_so_and_exits_2(tmp_path, capsys):
-    from bonebench.cli import main
-
-    assert main(["analyze", str(tmp_path), "--quiet"]) == 2
-    assert "no runs with a trace" in capsys.readouterr().err
-
-
-def test_the_optimizer_overhead_benchmark_reports_ask_and_tell_times():
-    from experiments.bench_optimizers import run_benchmark
-
-    out = run_benchmark(names=["random"], repeats=2)
-    assert out["random"]["median_ask_s"] >= 0 and out["random"]["first_200_s"] > 0
-
-
-def test_a_set_of_your_own_recordings_needs_no_dataset(tmp_path):
-    from runner.execute import make_benchmark
-    from tracker.io.recording import save_recording
-    from tracker.synthetic.simulate import simulate_recording
-
-    files = [str(save_recording(simulate_recording("tiny", i, "small", 0), tmp_path / f"r{i}.npz"))
-             for i in range(2)]  # fmt: skip
-    raw = {"budget": 100, "optimizers": ["random"], "seeds": 1,
-           "sets": [{"name": "mine", "benchmark_options": {"recordings": files,
-                                                           "template": "tiny"}}]}  # fmt: skip
-    study = study_from_dict(raw)
-    assert study.runs[0].dataset is None and not study.recordings_needed()
-    bench = make_benchmark(study.runs[0], tmp_path)
-    assert bench.instances == ("tiny_00", "tiny_01") and bench.template.name == "tiny"
-
-
 def test_your_own_recordings_need_a_template():
     raw = {"budget": 100, "optimizers": ["random"],
            "sets": [{"benchmark_options": {"recordings": ["a.c3d"]}}]}  # fmt: skip

@@ -32,104 +32,6 @@ def tracked():
     return rec, skeleton, track(rec, skeleton)
 
 
-def test_labeled_c3d_reads_back(tracked, tmp_path):
-    rec, skeleton, result = tracked
-    path = write_labeled_c3d(rec, result, skeleton, tmp_path / "labeled.c3d")
-    c = ezc3d.c3d(str(path))
-    labels = list(c["parameters"]["POINT"]["LABELS"]["value"])
-    ids = np.unique(result.identities[result.identities >= 0])
-    joints = ["joint_root", *(f"joint_{s}" for s in skeleton.template.segment_names)]
-    names = marker_names(rec, result, skeleton)
-    assert labels == [names[int(i)] for i in ids] + joints
-    assert c["parameters"]["POINT"]["UNITS"]["value"][0].strip() == "mm"
-    assert float(c["parameters"]["POINT"]["RATE"]["value"][0]) == rec.rate
-    xyz = c["data"]["points"][:3]  # (3, n_points, n_frames), mm
-    assert xyz.shape[2] == rec.n_frames
-
-    # every observation of a marker is where that marker's point is in that frame
-    frame_of = np.repeat(np.arange(rec.n_frames), rec.counts())
-    for i in np.flatnonzero(result.identities >= 0)[::37]:
-        k = labels.index(names[int(result.identities[i])])
-        got = xyz[:, k, frame_of[i]]
-        np.testing.assert_allclose(got, rec.points[i] * 1000.0, atol=1e-3)
-    # a frame where a marker has no observation reads back as missing (NaN)
-    seen = np.zeros((len(ids), rec.n_frames), dtype=bool)
-    lab = result.identities >= 0
-    seen[np.searchsorted(ids, result.identities[lab]), frame_of[lab]] = True
-    assert not seen.all()
-    assert np.all(np.isnan(xyz[:, : len(ids)][:, ~seen]))
-    assert np.all(np.isfinite(xyz[:, : len(ids)][:, seen]))
-
-    t0 = result.start_frame
-    fk = joint_positions(skeleton, result.root[t0:], result.quaternions[t0:]) * 1000.0
-    np.testing.assert_allclose(xyz[:, len(ids) :, t0:].transpose(2, 1, 0), fk, atol=1e-3, rtol=0)
-
-
-def test_markers_are_named_by_the_segment_they_sit_on(tracked):
-    rec, skeleton, result = tracked
-    segments = marker_segments(rec, result, skeleton)
-    names = marker_names(rec, result, skeleton)
-    seg_names = skeleton.template.segment_names
-    right = on_markers = 0
-    for i, s in segments.items():
-        true = rec.truth.labels[result.identities == i]
-        true = true[true >= 0]
-        if len(true):  # (an id seen only on ghosts has no true segment)
-            on_markers += 1
-            right += rec.truth.marker_segment[np.bincount(true).argmax()] == s
-        assert names[i].rsplit("_", 1)[0] == seg_names[s]
-    assert on_markers >= 10 and right / on_markers >= 0.9
-    assert len(set(names.values())) == len(names)  # one name per marker
-
-
-def test_a_point_below_a_knee_is_on_the_shank_not_on_the_thighs_cap():
-    """Thigh from (0,0,1) down to the knee at the origin, 8 cm thick; shank on down, 4 cm
-    thick. A point 3 cm below the knee and 6.5 cm out (a shank marker the tracked pose
-    has 2.5 cm off the shank's side) is 0.8 cm from the thigh's capsule cap, so the
-    capsule names it for the thigh; past the thigh's end it is 3.4 cm from the rim, so
-    the side names it for the shank."""
-    from tracker.kernels.geometry import best_surface, nearest_side
-
-    start = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
-    end = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -0.5]])
-    widths = np.array([0.08, 0.04])
-    z = np.array([0.065, 0.0, -0.03])
-    assert best_surface(z, start, end, widths)[0] == 0
-    assert nearest_side(z, start, end, widths) == 1
-    assert nearest_side(np.array([0.08, 0.0, 0.5]), start, end, widths) == 0
-    assert nearest_side(np.array([0.04, 0.0, -0.4]), start, end, widths) == 1
-
-
-def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recording):
-    """The sheep's markers near joints (default recording 1, ground truth tracked): the
-    export's names are right for more labeled observations than naming by the capsule
-    distance the tracker uses (measured 0.924 against 0.859)."""
-    from tracker.body.model import SkeletonArrays
-    from tracker.kernels.geometry import best_surface
-    from tracker.tracking.track import track
-
-    rec = default_recording("sheep", 1)
-    skeleton = rec.truth.skeleton()
-    result = track(rec, skeleton)
-    by_side = marker_segments(rec, result, skeleton)
-    arr = SkeletonArrays.from_skeleton(skeleton)
-    votes = {}
-    frames = np.repeat(np.arange(rec.n_frames), rec.counts())
-    for t in range(result.start_frame, rec.n_frames):
-        b = forward_kinematics(skeleton, result.root[t], result.quaternions[t])
-        for k in range(rec.offsets[t], rec.offsets[t + 1]):
-            if result.identities[k] >= 0:
-                s, _ = best_surface(rec.points[k], b.start, b.end, arr.widths)
-                votes.setdefault(int(result.identities[k]), []).append(s)
-    by_capsule = {i: int(np.bincount(v).argmax()) for i, v in votes.items()}
-    lab = (result.identities >= 0) & (rec.truth.labels >= 0) & (frames >= result.start_frame)
-    true_segment = rec.truth.marker_segment[rec.truth.labels[lab]]
-    ids = result.identities[lab]
-    right_side = np.mean(true_segment == np.array([by_side[int(i)] for i in ids]))
-    right_capsule = np.mean(true_segment == np.array([by_capsule[int(i)] for i in ids]))
-    assert right_side > right_capsule + 0.03
-
-
 def _parse_bvh(text: str):
     """A small BVH reader: joints (name, parent, offset, channels), End Site offsets per
     joint, and the motion as a (frames, channels) array."""
@@ -213,6 +115,86 @@ def _check_bvh(path, skeleton, root, quats, rate):
             np.testing.assert_allclose(p, bones.end[k, tpl.segment_index[name]] * 100.0, atol=1e-3)
 
 
+def test_labeled_c3d_reads_back(tracked, tmp_path):
+    rec, skeleton, result = tracked
+    path = write_labeled_c3d(rec, result, skeleton, tmp_path / "labeled.c3d")
+    c = ezc3d.c3d(str(path))
+    labels = list(c["parameters"]["POINT"]["LABELS"]["value"])
+    ids = np.unique(result.identities[result.identities >= 0])
+    joints = ["joint_root", *(f"joint_{s}" for s in skeleton.template.segment_names)]
+    names = marker_names(rec, result, skeleton)
+    assert labels == [names[int(i)] for i in ids] + joints
+    assert c["parameters"]["POINT"]["UNITS"]["value"][0].strip() == "mm"
+    assert float(c["parameters"]["POINT"]["RATE"]["value"][0]) == rec.rate
+    xyz = c["data"]["points"][:3]  # (3, n_points, n_frames), mm
+    assert xyz.shape[2] == rec.n_frames
+
+    # every observation of a marker is where that marker's point is in that frame
+    frame_of = np.repeat(np.arange(rec.n_frames), rec.counts())
+    for i in np.flatnonzero(result.identities >= 0)[::37]:
+        k = labels.index(names[int(result.identities[i])])
+        got = xyz[:, k, frame_of[i]]
+        np.testing.assert_allclose(got, rec.points[i] * 1000.0, atol=1e-3)
+    # a frame where a marker has no observation reads back as missing (NaN)
+    seen = np.zeros((len(ids), rec.n_frames), dtype=bool)
+    lab = result.identities >= 0
+    seen[np.searchsorted(ids, result.identities[lab]), frame_of[lab]] = True
+    assert not seen.all()
+    assert np.all(np.isnan(xyz[:, : len(ids)][:, ~seen]))
+    assert np.all(np.isfinite(xyz[:, : len(ids)][:, seen]))
+
+    t0 = result.start_frame
+    fk = joint_positions(skeleton, result.root[t0:], result.quaternions[t0:]) * 1000.0
+    np.testing.assert_allclose(xyz[:, len(ids) :, t0:].transpose(2, 1, 0), fk, atol=1e-3, rtol=0)
+
+
+def test_markers_are_named_by_the_segment_they_sit_on(tracked):
+    rec, skeleton, result = tracked
+    segments = marker_segments(rec, result, skeleton)
+    names = marker_names(rec, result, skeleton)
+    seg_names = skeleton.template.segment_names
+    right = on_markers = 0
+    for i, s in segments.items():
+        true = rec.truth.labels[result.identities == i]
+        true = true[true >= 0]
+        if len(true):  # (an id seen only on ghosts has no true segment)
+            on_markers += 1
+            right += rec.truth.marker_segment[np.bincount(true).argmax()] == s
+        assert names[i].rsplit("_", 1)[0] == seg_names[s]
+    assert on_markers >= 10 and right / on_markers >= 0.9
+    assert len(set(names.values())) == len(names)  # one name per marker
+
+
+def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recording):
+    """The sheep's markers near joints (default recording 1, ground truth tracked): the
+    export's names are right for more labeled observations than naming by the capsule
+    distance the tracker uses (measured 0.924 against 0.859)."""
+    from tracker.body.model import SkeletonArrays
+    from tracker.kernels.geometry import best_surface
+    from tracker.tracking.track import track
+
+    rec = default_recording("sheep", 1)
+    skeleton = rec.truth.skeleton()
+    result = track(rec, skeleton)
+    by_side = marker_segments(rec, result, skeleton)
+    arr = SkeletonArrays.from_skeleton(skeleton)
+    votes = {}
+    frames = np.repeat(np.arange(rec.n_frames), rec.counts())
+    for t in range(result.start_frame, rec.n_frames):
+        b = forward_kinematics(skeleton, result.root[t], result.quaternions[t])
+        for k in range(rec.offsets[t], rec.offsets[t + 1]):
+            if result.identities[k] >= 0:
+                s, _ = best_surface(rec.points[k], b.start, b.end, arr.widths)
+                votes.setdefault(int(result.identities[k]), []).append(s)
+    by_capsule = {i: int(np.bincount(v).argmax()) for i, v in votes.items()}
+    lab = (result.identities >= 0) & (rec.truth.labels >= 0) & (frames >= result.start_frame)
+    true_segment = rec.truth.marker_segment[rec.truth.labels[lab]]
+    ids = result.identities[lab]
+    right_side = np.mean(true_segment == np.array([by_side[int(i)] for i in ids]))
+    right_capsule = np.mean(true_segment == np.array([by_capsule[int(i)] for i in ids]))
+    assert right_side > right_capsule + 0.03
+
+
 def test_bvh_of_tracked_motion(tracked, tmp_path):
     rec, skeleton, result = tracked
     path = write_bvh(result, skeleton, tmp_path / "motion.bvh", rec.rate)
@@ -233,25 +215,3 @@ def test_bvh_with_several_root_segments(tmp_path):
     result = SimpleNamespace(root=root, quaternions=quats, start_frame=2)
     path = write_bvh(result, skeleton, tmp_path / "sheep.bvh", 50.0)
     _check_bvh(path, skeleton, root[2:], quats[2:], 50.0)
-
-
-def test_bonebench_track_writes_labeled_c3d_and_bvh(tmp_path, capsys):
-    import json
-
-    import ezc3d
-
-    from bonebench.cli import main
-    from tracker.io.recording import save_recording
-    from tracker.synthetic.simulate import simulate_recording
-
-    take = tmp_path / "take.npz"
-    save_recording(simulate_recording("tiny", 1, "small", 0), take)
-    c3d, bvh = tmp_path / "labeled.c3d", tmp_path / "motion.bvh"
-    args = ["track", "--template", "tiny", "--ground-truth", "--recording", str(take),
-            "--out", str(c3d), "--out", str(bvh), "--json"]  # fmt: skip
-    assert main(args) == 0
-    assert json.loads(capsys.readouterr().out)["written"] == [str(c3d), str(bvh)]
-    assert "joint_root" in ezc3d.c3d(str(c3d))["parameters"]["POINT"]["LABELS"]["value"]
-    assert bvh.read_text().startswith("HIERARCHY")
-    assert main([*args[:-5], "--out", str(tmp_path / "x.fbx")]) == 2
-    assert "x.fbx: --out writes .c3d" in capsys.readouterr().err

@@ -34,3 +34,16 @@ def test_gated_pairs_keep_only_pairs_within_the_gate():
     rows, cols = gated_pairs(d2, 0.05)
     assert len(rows) > 0 and np.all(d2[rows, cols] < 0.05**2)
     assert np.all(np.diff(rows) > 0) and len(set(cols.tolist())) == len(cols)
+
+
+def test_a_lost_marker_does_not_displace_a_pair_within_the_gate():
+    # marker 0 is lost (its point is gone) and predicted 12 cm from marker 1's point; the
+    # plain Hungarian method must pair both markers and pairs 0 with that point, 1 with a
+    # point 6 cm off: both beyond the 5 cm gate, so nothing is labeled
+    from tracker.kernels.assign import gated_pairs
+
+    pred = np.array([[0.12, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    obs = np.array([[0.0, 0.0, 0.0], [-0.06, 0.0, 0.0], [3.0, 0.0, 0.0]])
+    d2 = np.minimum(((obs[:, None] - pred[None]) ** 2).sum(axis=2), 1.0)
+    rows, cols = gated_pairs(d2, 0.05)
+    assert rows.tolist() == [0] and cols.tolist() == [1]

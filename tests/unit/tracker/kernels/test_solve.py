@@ -1,4 +1,5 @@
-"""Analytic Jacobians of the tracker's kernels against finite differences."""
+"""tracker.kernels.solve: the analytic marker and joint-limit Jacobians against finite
+differences, and the tree Cholesky against a dense solver."""
 
 import numpy as np
 import pytest
@@ -7,11 +8,8 @@ from scipy.spatial.transform import Rotation
 from tracker.body.model import SkeletonArrays
 from tracker.body.template import load_template
 from tracker.kernels.kinematics import apply_increment, forward_kinematics, marker_positions
-from tracker.kernels.pose import solve_pose
-from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
+from tracker.kernels.quaternion import quat_log
 from tracker.kernels.solve import limit_cost, marker_normal_equations, tree_cholesky_solve
-from tracker.tracking.records import new_markers
-from tracker.tracking.settings import TrackerSettings, kernel_settings
 
 EPS = 1e-6
 
@@ -100,44 +98,6 @@ def test_joint_limit_jacobian_matches_finite_differences():
     assert cost == pytest.approx(r @ r)
     np.testing.assert_allclose(g, jac.T @ r, atol=1e-6)
     np.testing.assert_allclose(h, jac.T @ jac, atol=1e-6)
-
-
-def test_left_jacobian_inverse_matches_finite_differences():
-    rng = np.random.default_rng(2)
-    for phi in [rng.normal(0, 1, 3), np.array([1e-6, 0, 2e-6]), np.array([0, 2.9, 0.1])]:
-        jl = np.empty((3, 3))
-        left_jacobian_inverse(phi, jl)
-        qphi = Rotation.from_rotvec(phi)
-
-        def log_of(u, qphi=qphi):
-            return (Rotation.from_rotvec(u) * qphi).as_rotvec()
-
-        num = _numeric_jacobian(log_of, 3)
-        np.testing.assert_allclose(jl, num, atol=1e-5)
-
-
-def test_pose_solve_recovers_a_known_pose():
-    sk, arr, root, quats, rng = _setup(3)
-    seg = np.repeat(np.arange(arr.n_segments), 3).astype(np.int64)
-    off = rng.normal(0, 0.08, (len(seg), 3))
-    rot, start, _ = _fk(arr, root, quats)
-    z = np.empty((len(seg), 3))
-    marker_positions(start, rot, arr.body, seg, off, z)
-    noisy_root = root + 0.01
-    noisy_q = Rotation.from_rotvec(
-        Rotation.from_quat(quats, scalar_first=True).as_rotvec()
-        + rng.normal(0, 0.03, (arr.n_bodies, 3))
-    ).as_quat(scalar_first=True)
-    free = np.full_like(arr.limits, 0.0)
-    free[:, :, 0], free[:, :, 1] = -10, 10
-    rot2, start2, end2 = np.empty_like(rot), np.empty_like(start), np.empty_like(start)
-    kcfg = kernel_settings(TrackerSettings(n_iter=8, damping=1e-9, limit_weight=1.0), 100.0)
-    pairs = np.arange(len(seg), dtype=np.int64)
-    mk = new_markers(len(seg))._replace(seg=seg, off=off)
-    sk_free = arr.for_kernels()._replace(limits=free)
-    cost = solve_pose(noisy_root, noisy_q, sk_free, mk, pairs, z, kcfg.solve, rot2, start2, end2)
-    assert cost < 1e-12
-    np.testing.assert_allclose(start2, start, atol=1e-6)
 
 
 def test_tree_cholesky_solves_like_a_dense_solver():

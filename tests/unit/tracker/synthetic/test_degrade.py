@@ -1,9 +1,6 @@
-"""tracker.synthetic.degrade (occlusion bursts, added ghosts) and the real-data scores of
-tracker.tracking.evaluate, on small hand-made recordings and label arrays with known answers."""
+"""tracker.synthetic.degrade (occlusion bursts, added ghosts) on small hand-made recordings."""
 
 from __future__ import annotations
-
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -11,7 +8,6 @@ import pytest
 from bonebench.errors import RecordingError
 from tracker.io.recording import GroundTruth, Recording, load_recording, save_recording
 from tracker.synthetic.degrade import ADDED_GHOST, degrade
-from tracker.tracking import evaluate as ev
 
 RATE = 100.0
 N_MARKERS = 12
@@ -164,66 +160,3 @@ def test_needs_ground_truth_and_sane_settings(clean):
         degrade(bare)
     with pytest.raises(ValueError):
         degrade(clean, occlusion_share=1.0)
-
-
-# --- scores on hand-made label arrays -------------------------------------------------
-
-
-def test_purity_known_answer():
-    truth = np.array([0, 0, 0, 1, 1, -1, -2, 2])
-    ids = np.array([5, 5, 6, 6, 6, 7, -1, -1])
-    # id 5: {0, 0} pure; id 6: {0, 1, 1} majority 1, so the 0 is wrong; id 7: a ghost
-    assert ev.labeling_purity(truth, ids) == pytest.approx(4 / 6)
-    assert ev.labeled_share(truth, ids) == pytest.approx(5 / 6)
-    assert np.isnan(ev.labeling_purity(truth, np.full(8, -1)))
-
-
-def test_added_ghosts_vote_as_ghosts():
-    # three labeled -2 ghosts on id 7 must not make it stand for the highest marker
-    truth = np.array([0, 0, 1, -2, -2, -2])
-    ids = np.array([5, 5, 7, 7, 7, 7])
-    as_minus_one = np.where(truth < 0, -1, truth)
-    assert ev.labeling_purity(truth, ids) == pytest.approx(2 / 6)
-    assert ev.labeling_accuracy(truth, ids) == ev.labeling_accuracy(as_minus_one, ids)
-    assert ev.labeling_accuracy(as_minus_one, ids) == pytest.approx(2 / 6)
-    assert ev.ghost_unlabeled_share(truth, ids) == 0.0
-    assert ev.ghost_unlabeled_share(truth, np.r_[ids[:3], -1, -1, 7]) == pytest.approx(2 / 3)
-    assert np.isnan(ev.ghost_unlabeled_share(as_minus_one, ids))
-
-
-def _copy_case():
-    """Three frames of markers 0 and 1 and a copy of marker 0 (label -1)."""
-    p0, p1 = np.array([0.1, 0.2, 0.3]), np.array([1.0, 0.0, 0.0])
-    points = np.array([p0, p1, p0, p1, p0, p0, p0, p1, p0 + 1e-3])
-    truth = np.array([0, 1, -1, 1, -1, 0, 0, 1, -1])  # frame 2's -1 is no copy (1 mm off)
-    offsets = np.array([0, 3, 6, 9])
-    return truth, points, offsets
-
-
-def test_copies_count_as_the_marker_they_copy():
-    truth, points, offsets = _copy_case()
-    copies, originals = ev.copy_pairs(truth, points, offsets)
-    assert list(copies) == [2, 4] and list(originals) == [0, 5]
-    assert list(ev.physical_labels(truth, points, offsets)) == [0, 1, 0, 1, 0, 0, 0, 1, -1]
-    # the tracker gives id 3 to marker 0's original in frame 0, to its copy in frame 1
-    ids = np.array([3, 4, -1, 4, 3, -1, 3, 4, -1])
-    assert ev.labeling_purity(truth, ids, points, offsets) == 1.0
-    assert ev.labeling_purity(truth, ids) == pytest.approx(5 / 6)  # literal: copy is a ghost
-    assert ev.labeled_share(truth, ids, points, offsets) == 1.0
-    assert ev.labeled_share(truth, ids) == pytest.approx(5 / 6)
-    assert ev.copy_unlabeled_share(truth, ids, points, offsets) == 1.0
-    both = np.array([3, 4, 9, 4, 3, -1, 3, 4, -1])  # frame 0: the copy is a second marker
-    assert ev.copy_unlabeled_share(truth, both, points, offsets) == pytest.approx(1 / 2)
-    assert np.isnan(ev.copy_unlabeled_share(np.array([0, 1]), np.array([0, 1]),
-                                            points[:2], np.array([0, 2])))  # fmt: skip
-
-
-def test_lost_frames_from_the_trackers_terms():
-    result = SimpleNamespace(
-        terms={"uo": np.array([1.0, 0.1, 0.6, 0.2, 0.0]), "cov": np.array([1.0, 0, 0, 0.7, 0])}
-    )
-    assert list(ev.lost_frames(result)) == [True, False, True, True, False]
-    assert ev.frames_without_loss(result) == pytest.approx(2 / 5)
-    assert ev.frames_without_loss(result, max_unlabeled=0.7, max_uncovered=0.8) == 0.8
-    empty = SimpleNamespace(terms={"uo": np.zeros(0), "cov": np.zeros(0)})
-    assert ev.frames_without_loss(empty) == 1.0

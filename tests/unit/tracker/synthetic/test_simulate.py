@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bonebench.cli import main
 from tracker.body.kinematics import forward_kinematics
 from tracker.io.recording import load_recording, save_recording
 from tracker.kernels.geometry import point_segment_distance
@@ -20,6 +19,13 @@ def _marker_tracks(rec):
     ok = rec.truth.labels >= 0
     tracks[frame[ok], rec.truth.labels[ok]] = rec.points[ok]
     return tracks
+
+
+def _largest_body_step_deg(rec) -> float:
+    """Largest rotation of any body between two consecutive true poses, in degrees."""
+    q = rec.truth.quaternions
+    dot = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=2)), 0.0, 1.0)
+    return float(np.degrees(2 * np.arccos(dot)).max())
 
 
 def test_same_seed_gives_the_same_recording_bit_for_bit():
@@ -135,13 +141,6 @@ def test_ghosts_are_present_and_unlabeled(sheep_recording):
     assert 0.2 < ghosts < 1.5
 
 
-def _largest_body_step_deg(rec) -> float:
-    """Largest rotation of any body between two consecutive true poses, in degrees."""
-    q = rec.truth.quaternions
-    dot = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=2)), 0.0, 1.0)
-    return float(np.degrees(2 * np.arccos(dot)).max())
-
-
 @pytest.mark.parametrize("index", [0, 3])
 def test_the_sheep_never_jumps_between_frames(default_recording, index):
     # Version 3's sheep bent its trunk 20 degrees in one frame when a turn began (head
@@ -180,25 +179,3 @@ def test_simulate_dataset_resumes_instead_of_redoing(tmp_path):
     assert [p.stat().st_mtime_ns for p in again] == stamps
     simulate_dataset("tiny", tmp_path, profile="small", seed=2)
     assert [p.stat().st_mtime_ns for p in paths] != stamps
-
-
-def test_simulate_command_writes_the_dataset(tmp_path):
-    assert main(["simulate", "--dataset", "tiny", "--out", str(tmp_path), "--quiet"]) == 0
-    files = sorted((tmp_path / "tiny").glob("*.npz"))
-    assert [f.name for f in files] == ["tiny_00.npz", "tiny_01.npz"]
-    assert load_recording(files[0]).truth.template == "tiny"
-
-
-def test_simulate_command_switches_artifacts_off(tmp_path):
-    assert (
-        main(["simulate", "--dataset", "tiny", "--out", str(tmp_path), "--quiet", "--no-ghosts"])
-        == 0
-    )
-    rec = load_recording(tmp_path / "tiny" / "tiny_00.npz")
-    assert np.all(rec.truth.labels >= 0)
-    assert rec.meta["artifacts"]["ghosts"] == 0.0
-
-
-def test_unknown_dataset_is_a_clear_error(tmp_path, capsys):
-    assert main(["simulate", "--dataset", "cow", "--out", str(tmp_path)]) == 2
-    assert "unknown dataset 'cow'" in capsys.readouterr().err

@@ -1,0 +1,79 @@
+"""The bonebench commands end to end: simulate, track (with its exports), on small recordings."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from bonebench.cli import main
+from tracker.io.recording import load_recording, save_recording
+from tracker.synthetic.simulate import simulate_recording
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return simulate_recording("tiny", 0, seed=0)
+
+
+def test_track_command_prints_one_json_object(tmp_path, tiny, capsys):
+    path = save_recording(tiny, tmp_path / "tiny.npz")
+    code = main(["track", "--template", "tiny", "--ground-truth", "--recording", str(path),
+                 "--json", "--save", str(tmp_path / "res.npz")])  # fmt: skip
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["frames_tracked"] == tiny.n_frames and out["loss"] > 0
+    assert (tmp_path / "res.npz").exists()
+
+
+def test_track_command_with_wrong_parameter_names_names_them(tmp_path, tiny, capsys):
+    path = save_recording(tiny, tmp_path / "tiny.npz")
+    params = tmp_path / "p.json"
+    params.write_text(json.dumps({"length_leg": 0.5}))
+    code = main(["track", "--template", "tiny", "--params", str(params), "--recording", str(path)])
+    assert code == 2
+    assert "length_leg" in capsys.readouterr().err
+
+
+def test_bonebench_track_writes_labeled_c3d_and_bvh(tmp_path, capsys):
+    import json
+
+    from bonebench.cli import main
+    from tracker.io.recording import save_recording
+    from tracker.synthetic.simulate import simulate_recording
+
+    ezc3d = pytest.importorskip("ezc3d")
+    take = tmp_path / "take.npz"
+    save_recording(simulate_recording("tiny", 1, "small", 0), take)
+    c3d, bvh = tmp_path / "labeled.c3d", tmp_path / "motion.bvh"
+    args = ["track", "--template", "tiny", "--ground-truth", "--recording", str(take),
+            "--out", str(c3d), "--out", str(bvh), "--json"]  # fmt: skip
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out)["written"] == [str(c3d), str(bvh)]
+    assert "joint_root" in ezc3d.c3d(str(c3d))["parameters"]["POINT"]["LABELS"]["value"]
+    assert bvh.read_text().startswith("HIERARCHY")
+    assert main([*args[:-5], "--out", str(tmp_path / "x.fbx")]) == 2
+    assert "x.fbx: --out writes .c3d" in capsys.readouterr().err
+
+
+def test_simulate_command_writes_the_dataset(tmp_path):
+    assert main(["simulate", "--dataset", "tiny", "--out", str(tmp_path), "--quiet"]) == 0
+    files = sorted((tmp_path / "tiny").glob("*.npz"))
+    assert [f.name for f in files] == ["tiny_00.npz", "tiny_01.npz"]
+    assert load_recording(files[0]).truth.template == "tiny"
+
+
+def test_simulate_command_switches_artifacts_off(tmp_path):
+    assert (
+        main(["simulate", "--dataset", "tiny", "--out", str(tmp_path), "--quiet", "--no-ghosts"])
+        == 0
+    )
+    rec = load_recording(tmp_path / "tiny" / "tiny_00.npz")
+    assert np.all(rec.truth.labels >= 0)
+    assert rec.meta["artifacts"]["ghosts"] == 0.0
+
+
+def test_unknown_dataset_is_a_clear_error(tmp_path, capsys):
+    assert main(["simulate", "--dataset", "cow", "--out", str(tmp_path)]) == 2
+    assert "unknown dataset 'cow'" in capsys.readouterr().err

@@ -1,0 +1,48 @@
+"""benchmarks.analytic and the benchmark interface: known minima, the HPOBench result shape,
+configuration validation, instances."""
+
+import numpy as np
+import pytest
+
+from benchmarks import Branin, ConfigurationError, Hartmann6, ShiftedQuadratic
+
+
+def test_branin_and_hartmann6_reach_their_known_minima():
+    assert Branin().evaluate({"x1": np.pi, "x2": 2.275}).loss == pytest.approx(0.397887, abs=1e-5)
+    x = [0.20169, 0.150011, 0.476874, 0.275332, 0.311652, 0.6573]
+    h = Hartmann6().evaluate({f"x{i}": v for i, v in enumerate(x)})
+    assert h.loss == pytest.approx(-3.32237, abs=1e-4)
+
+
+def test_evaluation_has_hpobench_shape():
+    d = Branin().evaluate({"x1": 0.0, "x2": 0.0}).as_dict()
+    assert set(d) == {"function_value", "cost", "info"} and d["cost"] == 1.0
+    assert d["info"]["cpu_time"] >= 0.0
+
+
+@pytest.mark.parametrize(
+    "config, message",
+    [
+        ({"x1": 0.0}, "missing parameters \\['x2'\\]"),
+        ({"x1": 0.0, "x2": 0.0, "x3": 1.0}, "unknown parameters \\['x3'\\]"),
+        ({"x1": 11.0, "x2": 0.0}, "x1=11.0 outside \\[-5.0, 10.0\\]"),
+        ({"x1": float("nan"), "x2": 0.0}, "x1=nan outside"),
+    ],
+)
+def test_bad_configurations_are_clear_errors(config, message):
+    with pytest.raises(ConfigurationError, match=message):
+        Branin().evaluate(config)
+
+
+def test_no_instance_means_the_mean_over_instances():
+    q = ShiftedQuadratic(n_instances=4, dim=2, seed=1)
+    cfg = {"x0": 0.1, "x1": -0.2}
+    each = [q.evaluate(cfg, instance=i).loss for i in q.instances]
+    both = q.evaluate(cfg)
+    assert both.loss == pytest.approx(np.mean(each))
+    assert both.cost == 4.0 and set(both.info["instances"]) == set(q.instances)
+
+
+def test_unknown_instance_is_a_clear_error():
+    with pytest.raises(ConfigurationError, match="unknown instance 'q9'"):
+        ShiftedQuadratic(n_instances=2).evaluate({"x0": 0, "x1": 0, "x2": 0}, instance="q9")

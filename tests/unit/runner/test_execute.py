@@ -1,0 +1,19 @@
+"""runner.execute: a study set's benchmark built from its options."""
+
+from runner.study import study_from_dict
+
+
+def test_a_set_of_your_own_recordings_needs_no_dataset(tmp_path):
+    from runner.execute import make_benchmark
+    from tracker.io.recording import save_recording
+    from tracker.synthetic.simulate import simulate_recording
+
+    files = [str(save_recording(simulate_recording("tiny", i, "small", 0), tmp_path / f"r{i}.npz"))
+             for i in range(2)]  # fmt: skip
+    raw = {"budget": 100, "optimizers": ["random"], "seeds": 1,
+           "sets": [{"name": "mine", "benchmark_options": {"recordings": files,
+                                                           "template": "tiny"}}]}  # fmt: skip
+    study = study_from_dict(raw)
+    assert study.runs[0].dataset is None and not study.recordings_needed()
+    bench = make_benchmark(study.runs[0], tmp_path)
+    assert bench.instances == ("tiny_00", "tiny_01") and bench.template.name == "tiny"

@@ -1,0 +1,33 @@
+"""tracker.kernels.quaternion: the analytic left Jacobian inverse against finite differences."""
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from tracker.kernels.quaternion import left_jacobian_inverse
+
+EPS = 1e-6
+
+
+def _numeric_jacobian(fun, n):
+    cols = []
+    for i in range(n):
+        dx = np.zeros(n)
+        dx[i] = EPS
+        plus = fun(dx)
+        dx[i] = -EPS
+        cols.append((plus - fun(dx)) / (2 * EPS))
+    return np.stack(cols, axis=1)
+
+
+def test_left_jacobian_inverse_matches_finite_differences():
+    rng = np.random.default_rng(2)
+    for phi in [rng.normal(0, 1, 3), np.array([1e-6, 0, 2e-6]), np.array([0, 2.9, 0.1])]:
+        jl = np.empty((3, 3))
+        left_jacobian_inverse(phi, jl)
+        qphi = Rotation.from_rotvec(phi)
+
+        def log_of(u, qphi=qphi):
+            return (Rotation.from_rotvec(u) * qphi).as_rotvec()
+
+        num = _numeric_jacobian(log_of, 3)
+        np.testing.assert_allclose(jl, num, atol=1e-5)
