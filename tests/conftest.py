@@ -1,5 +1,6 @@
-"""Shared fixtures: real-data location and small synthetic recordings (built once); and a
-map over both cores for the few slow checks."""
+"""Shared fixtures: the project's paths, real-data location, small synthetic recordings and
+their ground-truth tracking (built once per session); and a map over both cores for the few
+slow checks."""
 
 import multiprocessing
 import os
@@ -34,6 +35,22 @@ def default_recording():
     """``default_recording(dataset, index)``: a default-profile recording of seed 0 (about
     20 s at 100 Hz), simulated once per session; tests must not modify it."""
     return _default
+
+
+@cache
+def _tracked_default(dataset: str, index: int):
+    from tracker.tracking.track import track
+
+    rec = _default(dataset, index)
+    return track(rec, rec.truth.skeleton())
+
+
+@pytest.fixture(scope="session")
+def tracked_default():
+    """``tracked_default(dataset, index)``: ``default_recording(dataset, index)`` tracked
+    with its true skeleton, once per session (the tracker is deterministic, so every test
+    that needs it shares one result); tests must not modify it."""
+    return _tracked_default
 
 
 @pytest.fixture(scope="session")

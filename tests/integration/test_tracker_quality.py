@@ -1,34 +1,42 @@
-"""The tracker's quality on whole simulated recordings tracked with the true skeleton."""
+"""The tracker's quality on whole simulated recordings tracked with the true skeleton.
 
+The labeling bar is a statistical one over many recordings rather than a level pinned per
+recording with a list of known misses: the 12 default-profile recordings of seed 0 (4 per
+dataset, about 20 s at 100 Hz each; ``bonebench bench labeling`` runs the same check over
+36, too slow for the suite)."""
+
+import numpy as np
 import pytest
 
 from tracker.synthetic.simulate import simulate_recording
 from tracker.tracking.track import track
 
-# Measured (simulator version 4, benchmark version 6): labeling accuracy where it misses
-# 98%. None does: sheep recording 0, 97.96% with version 5, reaches 98.10% since a marker
-# can move to a bone no marker holds (tracker.kernels.markers.moves_with_neighbour).
-LABELING_MISSED: dict[tuple[str, int], str] = {}
+DEFAULT = [(d, i) for d in ("sheep", "female", "male") for i in range(4)]  # n = 12, seed 0
+
+# Labeling accuracy over the 12 (measured today: mean 0.9916, standard deviation 0.0050,
+# lowest 0.9810 on sheep 0, then 0.9840 on female 2; all 12 at 0.98 or more):
+# - the mean at least 0.99. The mean of 12 moves far less than one recording (0.0050 /
+#   sqrt(12), about 0.0015), so a change that costs 0.2 points of accuracy on average, or
+#   2 points on one recording, fails it; a change that moves single recordings by a few
+#   tenths of a point either way does not.
+# - at least 11 of 12 reach 0.98 (the per-recording level of the issue), so the mean
+#   cannot hide one recording going bad; and none below 0.97, far under every one today.
+LABELING_MEAN, LABELING_LEVEL, LABELING_REACH, LABELING_FLOOR = 0.99, 0.98, 11, 0.97
 
 
-def _gt_case(dataset, index):
-    missed = LABELING_MISSED.get((dataset, index))
-    if missed is None:
-        return pytest.param(dataset, index)
-    return pytest.param(dataset, index, marks=pytest.mark.xfail(strict=True, reason=missed))
+@pytest.mark.parametrize(("dataset", "index"), DEFAULT)
+def test_ground_truth_skeleton_follows_every_default_recording(tracked_default, dataset, index):
+    truth = tracked_default(dataset, index).truth
+    assert truth["root_within_5cm"] >= 0.99
+    assert truth["frames_lost"] == 0
+    assert truth["labeling_accuracy"] >= LABELING_FLOOR
 
 
-@pytest.mark.parametrize(
-    ("dataset", "index"), [_gt_case(d, i) for d in ("sheep", "female", "male") for i in range(4)]
-)
-def test_ground_truth_skeleton_labels_and_follows_every_default_recording(
-    default_recording, dataset, index
-):
-    rec = default_recording(dataset, index)
-    res = track(rec, rec.truth.skeleton())
-    assert res.truth["labeling_accuracy"] >= 0.98
-    assert res.truth["root_within_5cm"] >= 0.99
-    assert res.truth["frames_lost"] == 0
+def test_ground_truth_skeleton_labels_the_default_recordings_well_on_average(tracked_default):
+    acc = {f"{d}_{i}": tracked_default(d, i).truth["labeling_accuracy"] for d, i in DEFAULT}
+    values = np.array(list(acc.values()))
+    assert np.mean(values) >= LABELING_MEAN, acc
+    assert np.sum(values >= LABELING_LEVEL) >= LABELING_REACH, acc
 
 
 @pytest.mark.parametrize("dataset", ["sheep", "female", "male"])

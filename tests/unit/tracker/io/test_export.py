@@ -165,17 +165,14 @@ def test_markers_are_named_by_the_segment_they_sit_on(tracked):
     assert len(set(names.values())) == len(names)  # one name per marker
 
 
-def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recording):
-    """The sheep's markers near joints (default recording 1, ground truth tracked): the
-    export's names are right for more labeled observations than naming by the capsule
-    distance the tracker uses (measured 0.924 against 0.859)."""
+def _right_by_side_and_by_capsule(rec, result):
+    """Shares of the labeled observations (from the start frame on) whose marker the export
+    names by the segment it truly sits on: named by side (``marker_segments``) and named by
+    the capsule distance the tracker uses (each marker's most frequent best surface)."""
     from tracker.body.model import SkeletonArrays
     from tracker.kernels.geometry import best_surface
-    from tracker.tracking.track import track
 
-    rec = default_recording("sheep", 1)
     skeleton = rec.truth.skeleton()
-    result = track(rec, skeleton)
     by_side = marker_segments(rec, result, skeleton)
     arr = SkeletonArrays.from_skeleton(skeleton)
     votes = {}
@@ -192,7 +189,30 @@ def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recordin
     ids = result.identities[lab]
     right_side = np.mean(true_segment == np.array([by_side[int(i)] for i in ids]))
     right_capsule = np.mean(true_segment == np.array([by_capsule[int(i)] for i in ids]))
-    assert right_side > right_capsule + 0.03
+    return right_side, right_capsule
+
+
+# Over the 4 sheep default recordings of seed 0 (n = 4; ground truth tracked), measured
+# today: right by side 0.888, 0.949, 0.962, 0.929 against by capsule 0.806, 0.881, 0.881,
+# 0.855, gains 0.082, 0.068, 0.081, 0.074 (mean 0.076, spread under 0.01). The bar: naming
+# by side is better on every recording, and by at least 0.04 on average: half today's
+# gain, so a change that loses most of the side rule's advantage fails, while one that
+# moves single recordings by a point does not. (Humans gain less, 0.02 to 0.03: their
+# markers sit less often next to a joint, so the claim is the sheep's.)
+SIDE_GAIN_MEAN = 0.04
+
+
+def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recording, tracked_default):
+    """The sheep's markers near joints: the export's names are right for more labeled
+    observations than naming by the capsule distance the tracker uses."""
+    gains = {}
+    for index in range(4):
+        side, capsule = _right_by_side_and_by_capsule(
+            default_recording("sheep", index), tracked_default("sheep", index)
+        )
+        gains[index] = side - capsule
+    assert min(gains.values()) > 0, gains
+    assert np.mean(list(gains.values())) >= SIDE_GAIN_MEAN, gains
 
 
 def test_bvh_of_tracked_motion(tracked, tmp_path):

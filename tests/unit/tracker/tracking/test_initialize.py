@@ -2,8 +2,6 @@
 
 import numpy as np
 
-from tracker.tracking.track import track
-
 
 def test_start_fits_include_the_body_turned_half_way(human_recordings):
     # front and back are nearly alike to round cylinders: the tracker must get to try both
@@ -34,7 +32,7 @@ def test_a_start_fit_settled_too_high_is_found_again_lower(default_recording):
     assert np.linalg.norm(root - rec.truth.root[t]) < 0.02
 
 
-def test_a_restart_can_keep_the_pose_it_held(human_recordings):
+def test_a_restart_can_keep_the_pose_it_held(human_recordings, tracked_default):
     # the pose held so far competes with the fresh fits: given the true pose, the fit
     # starting from it is kept (it explains the cloud best) and stays near the truth
     from tracker.body.model import SkeletonArrays
@@ -42,7 +40,7 @@ def test_a_restart_can_keep_the_pose_it_held(human_recordings):
     from tracker.tracking.track import TrackerSettings
 
     rec = human_recordings[1]
-    res = track(rec, rec.truth.skeleton())
+    res = tracked_default("male", 0)  # rec tracked with its true skeleton
     t = rec.n_frames // 2
     held = (res.root[t].copy(), res.quaternions[t].copy())
     arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
