@@ -43,7 +43,7 @@ What the file gives and how it maps (Acclaim ASF v1.10; CMU's FAQ for the units)
 
 * The rest pose is the file's (CMU: arms out, legs apart). The tracker starts from the
   rest pose, so such a template tracks worse than one resting in the subject's usual
-  pose (tests/test_asf.py measures it on a synthetic recording).
+  pose (tests/unit/tracker/body/test_asf.py measures it on a synthetic recording).
 
 Every parse error is a :class:`~bonebench.errors.TemplateError` naming the file and line.
 """
