@@ -1,5 +1,5 @@
-"""Imports point one way, from earlier stages to later ones (docs/plugins.md, "Import
-rules"): a module may import its own stage and earlier ones, never a later one."""
+"""Imports point one way, from earlier stages to later ones (docs/architecture.md, "The
+import rule"): a module may import its own stage and earlier ones, never a later one."""
 
 import ast
 from pathlib import Path
