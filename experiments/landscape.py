@@ -78,11 +78,10 @@ def _track_one(job) -> float:
     """The Eq. 4 loss of one skeleton on one recording (run in a worker process)."""
     from tracker.tracking.track import track
 
-    body, profile, seed, b, recording, oracle = job
+    body, profile, seed, b, recording = job
     bench = _benchmark(body, profile, seed)
-    extra = {"oracle": True} if oracle else {}
     rec = bench.recordings[recording]
-    return float(track(rec, bench.template.skeleton(b), objective="eq4", **extra).loss)
+    return float(track(rec, bench.template.skeleton(b), objective="eq4").loss)
 
 
 _CACHE: dict = {}
@@ -134,14 +133,11 @@ def landscape(
     profile: str = "study",
     n_dirs: int = 20,
     seed: int = 0,
-    oracle: bool = False,
     workers: int | None = None,
     progress: bool = False,
 ) -> dict:
     """The landscape around each body's true skeleton (see the module docstring), tracked
-    on every core. ``seed`` is the simulation seed of the recordings and of the directions;
-    ``oracle`` tracks with the true association (each observation paired with its true
-    marker), so only the solve and the loss remain."""
+    on every core. ``seed`` is the simulation seed of the recordings and of the directions."""
     from tracker.body.compare import joint_difference
 
     out = {
@@ -149,7 +145,6 @@ def landscape(
         "profile": profile,
         "dirs": n_dirs,
         "seed": seed,
-        "oracle": oracle,
         "radii": list(RADII),
     }
     spawn = get_context("spawn")
@@ -160,9 +155,7 @@ def landscape(
             tpl = bench.template
             points = landscape_points(truth.parameters(), tpl.default_parameters(), n_dirs, seed)
             n_rec = len(bench.recordings)
-            jobs = [
-                (body, profile, seed, p.parameters, j, oracle) for p in points for j in range(n_rec)
-            ]
+            jobs = [(body, profile, seed, p.parameters, j) for p in points for j in range(n_rec)]
             done = list(ex.map(_track_one, jobs, chunksize=4))
             per_rec = np.array(done).reshape(len(points), n_rec)
             joint = np.array(
