@@ -12,8 +12,6 @@ from analysis.smoothness import (
     root_speed,
     speed_differences,
 )
-from tracker.synthetic.simulate import simulate_recording
-from tracker.tracking.track import track
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -21,16 +19,6 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 def _constant_velocity_root(n_t=50, rate=100.0, speed=0.5):
     t = np.arange(n_t) / rate
     return np.column_stack([speed * t, np.full(n_t, 0.2), np.full(n_t, 0.7)])
-
-
-@pytest.fixture(scope="module")
-def tracked():
-    """The tiny recording tracked with its true skeleton and with one 1.5 times too big."""
-    rec = simulate_recording("tiny", 0, "small", 0)
-    true_sk = rec.truth.skeleton()
-    tpl = true_sk.template
-    wrong_sk = tpl.skeleton(tpl.default_parameters() * 1.5)
-    return rec, true_sk, track(rec, true_sk), wrong_sk, track(rec, wrong_sk)
 
 
 def test_root_speed_of_constant_velocity_is_that_speed_everywhere():

@@ -3,36 +3,18 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from tracker.body.model import SkeletonArrays
-from tracker.body.template import load_template
-from tracker.kernels.kinematics import forward_kinematics, marker_positions
+from tests.unit.tracker.kernels.poses import fk, random_pose
+from tracker.kernels.kinematics import marker_positions
 from tracker.kernels.pose import solve_pose
 from tracker.tracking.records import new_markers
 from tracker.tracking.settings import TrackerSettings, kernel_settings
 
 
-def _setup(seed=0, name="sheep"):
-    sk = load_template(name).skeleton()
-    arr = SkeletonArrays.from_skeleton(sk)
-    rng = np.random.default_rng(seed)
-    rv = rng.normal(0, 0.4, (arr.n_bodies, 3))
-    quats = Rotation.from_rotvec(rv).as_quat(scalar_first=True)
-    root = rng.normal(size=3)
-    return sk, arr, root, quats, rng
-
-
-def _fk(arr, root, quats):
-    nb, ns = arr.n_bodies, arr.n_segments
-    rot, start, end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
-    forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
-    return rot, start, end
-
-
 def test_pose_solve_recovers_a_known_pose():
-    sk, arr, root, quats, rng = _setup(3)
+    sk, arr, root, quats, rng = random_pose(3)
     seg = np.repeat(np.arange(arr.n_segments), 3).astype(np.int64)
     off = rng.normal(0, 0.08, (len(seg), 3))
-    rot, start, _ = _fk(arr, root, quats)
+    rot, start, _ = fk(arr, root, quats)
     z = np.empty((len(seg), 3))
     marker_positions(start, rot, arr.body, seg, off, z)
     noisy_root = root + 0.01

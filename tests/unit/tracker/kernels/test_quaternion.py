@@ -3,20 +3,8 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from tests.unit.tracker.kernels.poses import numeric_jacobian
 from tracker.kernels.quaternion import left_jacobian_inverse
-
-EPS = 1e-6
-
-
-def _numeric_jacobian(fun, n):
-    cols = []
-    for i in range(n):
-        dx = np.zeros(n)
-        dx[i] = EPS
-        plus = fun(dx)
-        dx[i] = -EPS
-        cols.append((plus - fun(dx)) / (2 * EPS))
-    return np.stack(cols, axis=1)
 
 
 def test_left_jacobian_inverse_matches_finite_differences():
@@ -29,5 +17,5 @@ def test_left_jacobian_inverse_matches_finite_differences():
         def log_of(u, qphi=qphi):
             return (Rotation.from_rotvec(u) * qphi).as_rotvec()
 
-        num = _numeric_jacobian(log_of, 3)
+        num = numeric_jacobian(log_of, 3)
         np.testing.assert_allclose(jl, num, atol=1e-5)

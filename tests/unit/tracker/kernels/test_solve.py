@@ -3,37 +3,16 @@ differences, and the tree Cholesky against a dense solver."""
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
-from tracker.body.model import SkeletonArrays
-from tracker.body.template import load_template
-from tracker.kernels.kinematics import apply_increment, forward_kinematics, marker_positions
+from tests.unit.tracker.kernels.poses import fk, numeric_jacobian, random_pose
+from tracker.kernels.kinematics import apply_increment, marker_positions
 from tracker.kernels.quaternion import quat_log
 from tracker.kernels.solve import limit_cost, marker_normal_equations, tree_cholesky_solve
-
-EPS = 1e-6
-
-
-def _setup(seed=0, name="sheep"):
-    sk = load_template(name).skeleton()
-    arr = SkeletonArrays.from_skeleton(sk)
-    rng = np.random.default_rng(seed)
-    rv = rng.normal(0, 0.4, (arr.n_bodies, 3))
-    quats = Rotation.from_rotvec(rv).as_quat(scalar_first=True)
-    root = rng.normal(size=3)
-    return sk, arr, root, quats, rng
-
-
-def _fk(arr, root, quats):
-    nb, ns = arr.n_bodies, arr.n_segments
-    rot, start, end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
-    forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
-    return rot, start, end
 
 
 def _moved(arr, root, quats, dx):
     root, quats = root.copy(), quats.copy()
-    rot, _, _ = _fk(arr, root, quats)
+    rot, _, _ = fk(arr, root, quats)
     apply_increment(root, quats, rot, arr.body_parent, dx, 1.0)
     return root, quats
 
@@ -45,32 +24,21 @@ def _markers(arr, rng, n=30):
 
 
 def _residuals(arr, root, quats, seg, off, z):
-    rot, start, _ = _fk(arr, root, quats)
+    rot, start, _ = fk(arr, root, quats)
     p = np.empty((len(seg), 3))
     marker_positions(start, rot, arr.body, seg, off, p)
     return (p - z).ravel()
 
 
-def _numeric_jacobian(fun, n):
-    cols = []
-    for i in range(n):
-        dx = np.zeros(n)
-        dx[i] = EPS
-        plus = fun(dx)
-        dx[i] = -EPS
-        cols.append((plus - fun(dx)) / (2 * EPS))
-    return np.stack(cols, axis=1)
-
-
 def test_marker_jacobian_matches_finite_differences():
-    _, arr, root, quats, rng = _setup()
+    _, arr, root, quats, rng = random_pose()
     seg, off = _markers(arr, rng)
     z = rng.normal(0, 0.5, (len(seg), 3))
     pairs = np.arange(len(seg), dtype=np.int64)
-    rot, start, _ = _fk(arr, root, quats)
+    rot, start, _ = fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
     marker_normal_equations(root, start, rot, arr.for_kernels(), seg, off, pairs, z, 0.0, h, g)
-    jac = _numeric_jacobian(
+    jac = numeric_jacobian(
         lambda dx: _residuals(arr, *_moved(arr, root, quats, dx), seg, off, z), arr.dof
     )
     r = _residuals(arr, root, quats, seg, off, z)
@@ -79,7 +47,7 @@ def test_marker_jacobian_matches_finite_differences():
 
 
 def test_joint_limit_jacobian_matches_finite_differences():
-    _, arr, root, quats, _ = _setup(1)
+    _, arr, root, quats, _ = random_pose(1)
     limits = np.zeros_like(arr.limits)  # every joint outside its (empty) range
     w = 3.0
 
@@ -90,10 +58,10 @@ def test_joint_limit_jacobian_matches_finite_differences():
             quat_log(q2[b], out[b - 1])
         return np.sqrt(w) * out.ravel()
 
-    rot, _, _ = _fk(arr, root, quats)
+    rot, _, _ = fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
     cost = limit_cost(quats, rot, arr.body_parent, limits, w, h, g, True)
-    jac = _numeric_jacobian(residual, arr.dof)
+    jac = numeric_jacobian(residual, arr.dof)
     r = residual(np.zeros(arr.dof))
     assert cost == pytest.approx(r @ r)
     np.testing.assert_allclose(g, jac.T @ r, atol=1e-6)
@@ -101,10 +69,10 @@ def test_joint_limit_jacobian_matches_finite_differences():
 
 
 def test_tree_cholesky_solves_like_a_dense_solver():
-    _, arr, root, quats, rng = _setup(4)
+    _, arr, root, quats, rng = random_pose(4)
     seg, off = _markers(arr, rng, n=60)
     z = rng.normal(0, 0.5, (len(seg), 3))
-    rot, start, _ = _fk(arr, root, quats)
+    rot, start, _ = fk(arr, root, quats)
     h, g = np.zeros((arr.dof, arr.dof)), np.zeros(arr.dof)
     pairs = np.arange(len(seg), dtype=np.int64)
     marker_normal_equations(root, start, rot, arr.for_kernels(), seg, off, pairs, z, 0.0, h, g)
