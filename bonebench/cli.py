@@ -116,8 +116,8 @@ def _read_params(path, template):
 
 def _bench(args) -> int:
     takes = {"tracker": {"body", "profile", "skeletons", "study"},
-             "landscape": {"body", "profile", "dirs", "seed"}}  # fmt: skip
-    given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "seed")
+             "landscape": {"body", "profile", "dirs", "seed", "oracle"}}  # fmt: skip
+    given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "seed", "oracle")
              if getattr(args, k) not in (None, False)}  # fmt: skip
     wrong = sorted(given - takes.get(args.what, set()))
     if wrong:
@@ -127,7 +127,7 @@ def _bench(args) -> int:
         from experiments.landscape import landscape
 
         options = {"bodies": bodies, "profile": args.profile, "n_dirs": args.dirs,
-                   "seed": args.seed}  # fmt: skip
+                   "seed": args.seed, "oracle": args.oracle or None}  # fmt: skip
         options = {k: v for k, v in options.items() if v is not None}
         out = landscape(**options, progress=not args.json)
         if args.json:
@@ -303,6 +303,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="landscape: random directions per radius (default 20)")  # fmt: skip
     p.add_argument("--seed", type=int, default=None,
                    help="landscape: simulation and direction seed (default 0)")  # fmt: skip
+    p.add_argument("--oracle", action="store_true",
+                   help="landscape: the same points tracked with the true association too "
+                   "(the floor)")  # fmt: skip
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("run", help="run a study (resumes; local pool or a Dask cluster)")

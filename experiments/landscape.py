@@ -15,6 +15,10 @@ a recording that breaks the property is named:
 * ``cut_kendall_min``: the lowest Kendall tau of loss against radius along 5 line cuts of
   11 points each from B* out to radius 0.4.
 
+With ``oracle``, the same points are tracked with the true association as well
+(:func:`tracker.tracking.track.track`, ``oracle=True``), reported under ``oracle``: the
+floor of what the solve and the loss can tell, which the tracker's own decisions add to.
+
 Figures, not assertions; a regression test checks the bar on the small profile.
 """
 
@@ -74,14 +78,16 @@ def landscape_points(truth_b, template_b, n_dirs: int = 20, seed: int = 0) -> li
     return points
 
 
-def _track_one(job) -> float:
-    """The Eq. 4 loss of one skeleton on one recording (run in a worker process)."""
-    from tracker.tracking.track import track
+def _track_one(job) -> list:
+    """The means of Eq. 4's terms (f-hat, CY, UO, COV) of one skeleton on one recording
+    (run in a worker process)."""
+    from tracker.tracking.track import TERMS, track
 
-    body, profile, seed, b, recording = job
+    body, profile, seed, b, recording, oracle = job
     bench = _benchmark(body, profile, seed)
     rec = bench.recordings[recording]
-    return float(track(rec, bench.template.skeleton(b), objective="eq4").loss)
+    result = track(rec, bench.template.skeleton(b), objective="eq4", oracle=oracle)
+    return [result.components[k] for k in TERMS]
 
 
 _CACHE: dict = {}
@@ -135,9 +141,11 @@ def landscape(
     seed: int = 0,
     workers: int | None = None,
     progress: bool = False,
+    oracle: bool = False,
 ) -> dict:
     """The landscape around each body's true skeleton (see the module docstring), tracked
-    on every core. ``seed`` is the simulation seed of the recordings and of the directions."""
+    on every core. ``seed`` is the simulation seed of the recordings and of the directions;
+    ``oracle`` adds the landscape under the true association."""
     from tracker.body.compare import joint_difference
 
     out = {
@@ -146,6 +154,7 @@ def landscape(
         "dirs": n_dirs,
         "seed": seed,
         "radii": list(RADII),
+        "oracle": bool(oracle),
     }
     spawn = get_context("spawn")
     with ProcessPoolExecutor(workers or os.cpu_count(), mp_context=spawn) as ex:
@@ -154,22 +163,48 @@ def landscape(
             truth = bench.recordings[0].truth.skeleton()
             tpl = bench.template
             points = landscape_points(truth.parameters(), tpl.default_parameters(), n_dirs, seed)
-            n_rec = len(bench.recordings)
-            jobs = [(body, profile, seed, p.parameters, j) for p in points for j in range(n_rec)]
-            done = list(ex.map(_track_one, jobs, chunksize=4))
-            per_rec = np.array(done).reshape(len(points), n_rec)
             joint = np.array(
                 [joint_difference(tpl.skeleton(p.parameters), truth)["mean"] for p in points]
             )
-            row = _summary(points, per_rec.mean(axis=1), joint)
-            row["recordings"] = {
-                bench.recordings[j].name: _summary(points, per_rec[:, j], joint)
-                for j in range(n_rec)
-            }
+            names = [r.name for r in bench.recordings]
+            row = _landscape_of(ex, body, profile, seed, points, names, joint, False)
+            if oracle:
+                row["oracle"] = _landscape_of(ex, body, profile, seed, points, names, joint, True)
             out[body] = row
             if progress:
                 print(f"{body}: {format_row(row)}", flush=True)
+                if oracle:
+                    print(f"{body} (oracle): {format_row(row['oracle'])}", flush=True)
     return out
+
+
+def _landscape_of(ex, body, profile, seed, points, names, joint, oracle) -> dict:
+    """Every point tracked on every recording (in the pool ``ex``): the figures over the
+    mean loss, and per recording; under ``points``, each point's place, joint difference
+    and term means per recording, so that the figures can be recomputed for another alpha
+    (:func:`summarize`)."""
+    n_rec = len(names)
+    jobs = [(body, profile, seed, p.parameters, j, oracle) for p in points for j in range(n_rec)]
+    terms = np.array(list(ex.map(_track_one, jobs, chunksize=4))).reshape(len(points), n_rec, -1)
+    row = summarize(points, names, joint, terms)
+    row["points"] = [
+        {"kind": p.kind, "radius": p.radius, "index": p.index, "joint_cm": round(float(j), 3),
+         "terms": np.round(t, 7).tolist()}
+        for p, j, t in zip(points, joint, terms, strict=True)
+    ]  # fmt: skip
+    return row
+
+
+def summarize(points, names, joint, terms, alpha=None) -> dict:
+    """The landscape's figures from term means ``terms`` (points, recordings, 4) under the
+    weights ``alpha`` of Eq. 4 (default :data:`tracker.tracking.track.ALPHA`): over the
+    mean loss of the recordings, and per recording."""
+    from tracker.tracking.track import ALPHA
+
+    per_rec = np.asarray(terms) @ np.asarray(alpha or ALPHA)
+    row = _summary(points, per_rec.mean(axis=1), joint)
+    row["recordings"] = {n: _summary(points, per_rec[:, j], joint) for j, n in enumerate(names)}
+    return row
 
 
 def format_row(row: dict) -> str:

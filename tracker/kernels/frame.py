@@ -7,15 +7,18 @@ from numba import njit
 from tracker.kernels.assign import gated_pairs
 from tracker.kernels.geometry import best_surface, cylinder_error
 from tracker.kernels.kinematics import forward_kinematics, marker_positions
-from tracker.kernels.markers import CONFIRMED, update_markers
+from tracker.kernels.markers import CONFIRMED, adopt_true_markers, update_markers
 from tracker.kernels.pose import refit_pose, solve_pose
 from tracker.kernels.quaternion import quat_multiply
+from tracker.kernels.solve import joint_violation
 
 
 @njit(cache=True)
 def predict_frame(motion, sk, mk, obs, buf):
     """Extrapolate C_t at constant velocity (bodies not seen last frame hold their pose
-    relative to the parent), predict every marker, and return the squared distances of
+    relative to the parent, and so does a body the extrapolation would carry farther out
+    of its joint limits: a limb swung by one bad frame must not fly on past where a joint
+    can turn, where the next solve cannot bring it back), predict every marker, and return the squared distances of
     observations to the markers in use, (n_obs, n_in_use), with the slots in use.
     ``motion``, ``mk`` and ``buf`` are the :class:`~tracker.tracking.records.Motion`,
     :class:`~tracker.tracking.records.MarkerState` and
@@ -26,6 +29,9 @@ def predict_frame(motion, sk, mk, obs, buf):
     q = np.empty(4)
     d = np.empty(4)
     conj = np.empty(4)
+    rv = np.empty(3)
+    e = np.empty(3)
+    alt = np.empty(3)
     for i in range(3):
         r = 2.0 * root[i] - prev_root[i]
         prev_root[i] = root[i]
@@ -37,6 +43,13 @@ def predict_frame(motion, sk, mk, obs, buf):
             quat_multiply(conj, quats[b], d)
             quat_multiply(quats[b], d, q)
             n = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+            if b > 0:
+                for i in range(4):
+                    q[i] /= n
+                n = 1.0
+                now = joint_violation(quats[b], sk.limits[b], rv, e, alt)
+                if joint_violation(q, sk.limits[b], rv, e, alt) > now:
+                    q[:] = quats[b]
         else:
             q[:] = quats[b]
             n = 1.0
@@ -60,12 +73,15 @@ def predict_frame(motion, sk, mk, obs, buf):
 
 
 @njit(cache=True)
-def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, identities, terms):
+def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, identities, terms,
+                 truth):
     """Everything after the association of frame t: solve C_t (pairs still farther than
     the gate after the solve were wrong: solve again without them), pull uncovered limbs
     into unlabeled points now and then, update the markers, and write the frame's f-hat,
     CY, UO, COV and identities (at ``base`` + observation index). The records are those of
-    :func:`predict_frame`; ``cfg`` is the :class:`~tracker.tracking.records.KernelSettings`."""
+    :func:`predict_frame`; ``cfg`` is the :class:`~tracker.tracking.records.KernelSettings`.
+    ``truth`` = (true marker of each observation, segment of each true marker): with
+    ``cfg.oracle`` the true markers not yet in use are adopted, else both are empty."""
     root, quats, prev_root, prev_quats, moving, _ = motion
     rot, start, end, pred = buf
     r0 = root.copy()
@@ -122,6 +138,8 @@ def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, iden
             refit_pose(root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end)
             motion.last_refit[0] = t
     update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf)
+    if cfg.oracle:
+        adopt_true_markers(t, obs, truth[0], truth[1], sk, mk, buf)
 
     labeled = 0
     for n in range(pair_mk.shape[0]):
@@ -133,7 +151,7 @@ def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, iden
     for k in range(mk.seg.shape[0]):
         if mk.state[k] == CONFIRMED and mk.last[k] > t - cfg.memory:
             covered[mk.seg[k]] = True
-    terms[t, 0] = fhat
+    terms[t, 0] = min(fhat, cfg.fhat_cap)
     terms[t, 1] = cylinder_error(obs, start, end, sk.widths, cfg.cy_cap)
     terms[t, 2] = 1.0 - labeled / obs.shape[0] if obs.shape[0] else 0.0
     terms[t, 3] = 1.0 - covered.sum() / ns
@@ -174,6 +192,21 @@ def associate(d2, in_use, mk, t, cfg):
 
 
 @njit(cache=True)
+def true_pairs(obs_labels, mk):
+    """The oracle's association: every observation of a true marker in use, paired with
+    that marker's slot (slot = true marker index)."""
+    n = 0
+    pair_obs = np.empty(obs_labels.shape[0], dtype=np.int64)
+    for i in range(obs_labels.shape[0]):
+        m = obs_labels[i]
+        if 0 <= m < mk.seg.shape[0] and mk.seg[m] >= 0:
+            pair_obs[n] = i
+            n += 1
+    pair_obs = pair_obs[:n]
+    return pair_obs, obs_labels[pair_obs]
+
+
+@njit(cache=True)
 def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
     """Track frame t of ``frames`` (a :class:`~tracker.tracking.records.Frames`): predict,
     associate, solve, update the markers, write the frame's identities and terms. A point
@@ -184,9 +217,14 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
     if not frames.has_repeat[t]:
         obs = np.ascontiguousarray(frames.points[a:b])
         d2, in_use = predict_frame(motion, sk, mk, obs, buf)
-        pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
+        if cfg.oracle:
+            labels = frames.labels[a:b]
+            pair_obs, pair_mk = true_pairs(labels, mk)
+        else:
+            labels = frames.labels
+            pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
         n_pairs = finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, a,
-                               identities, terms)  # fmt: skip
+                               identities, terms, (labels, frames.label_segment))  # fmt: skip
         return obs.shape[0], n_pairs
     rows = a + np.flatnonzero(~frames.repeated[a:b])
     obs = np.empty((rows.shape[0], 3))
@@ -194,9 +232,14 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
         obs[n] = frames.points[rows[n]]
     out_ids = np.full(rows.shape[0], -1, dtype=np.int64)
     d2, in_use = predict_frame(motion, sk, mk, obs, buf)
-    pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
+    if cfg.oracle:
+        labels = frames.labels[rows]
+        pair_obs, pair_mk = true_pairs(labels, mk)
+    else:
+        labels = frames.labels
+        pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
     n_pairs = finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, 0, out_ids,
-                           terms)  # fmt: skip
+                           terms, (labels, frames.label_segment))  # fmt: skip
     labeled = 0
     for n in range(rows.shape[0]):  # the repeats are observations left unlabeled (UO)
         identities[rows[n]] = out_ids[n]
@@ -223,7 +266,8 @@ def track_frames(t, frames, motion, sk, mk, cfg, buf, out, rule, loop):
             n_obs -= np.count_nonzero(frames.repeated[frames.offsets[t] : frames.offsets[t + 1]])
         if loop[2] >= rule.soft_frames:
             loop[3] = rule.soft_frames
-        if (loop[0] >= rule.lost_frames or loop[1] >= loop[3]) and n_obs >= rule.enough:
+        lost = loop[0] >= rule.lost_frames or loop[1] >= loop[3]
+        if lost and n_obs >= rule.enough and not cfg.oracle:  # the oracle is never lost
             return t
         _, n_pairs = track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms)
         loop[0] = loop[0] + 1 if n_pairs < cfg.min_pairs else 0

@@ -141,6 +141,28 @@ def moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
 
 
 @njit(cache=True)
+def adopt_true_markers(t, obs, obs_labels, label_segment, sk, mk, buf):
+    """The oracle's new markers: every observation of a true marker not yet in use becomes
+    that marker (slot = true marker index), confirmed, on its true segment, with its offset
+    in that segment's frame at the pose just solved."""
+    start, rot, body = buf.start, buf.rot, sk.body
+    local = np.empty(3)
+    for i in range(obs.shape[0]):
+        m = obs_labels[i]
+        if m < 0 or m >= mk.seg.shape[0] or mk.seg[m] >= 0:
+            continue
+        s = label_segment[m]
+        mk.seg[m] = s
+        mk.state[m] = CONFIRMED
+        mk.hits[m] = 1
+        mk.last[m] = t
+        to_local(obs[i], start[s], rot[body[s]], local)
+        on_skin(local, sk.bones[s], sk.widths[s], 1.0, mk.off[m])
+        mk.anchor[m] = mk.off[m]
+        mk.ids[m] = m
+
+
+@njit(cache=True)
 def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
     """After the solve of frame t: offsets follow the skin, a marker moves to another
     segment when that one keeps fitting it better or to the bone across its nearer joint
@@ -148,7 +170,8 @@ def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
     confirmed are dropped, and points that lie on a cylinder surface, clear of every
     labeled point, become new (tentative) markers with public ids from ``mk.next_id``.
     ``buf`` is the frame's :class:`~tracker.tracking.records.Buffers` (its pose after the
-    solve; ``pred`` is overwritten)."""
+    solve; ``pred`` is overwritten). With ``cfg.oracle`` the segments are the true ones:
+    offsets follow the skin, and nothing else changes here (:func:`adopt_true_markers`)."""
     body, bones, widths, seg_markers = sk.body, sk.bones, sk.widths, sk.markers
     start, end, rot, pred = buf.start, buf.end, buf.rot, buf.pred
     mk_seg, mk_off, mk_state, mk_hits, mk_last = mk.seg, mk.off, mk.state, mk.hits, mk.last
@@ -167,7 +190,7 @@ def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
         s = mk_seg[k]
         z = obs[i]
         to_local(z, start[s], rot[body[s]], local)
-        if mk_state[k] == CONFIRMED:
+        if mk_state[k] == CONFIRMED and not cfg.oracle:
             if moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
                 c = mk_nb[k]
                 seen[s] -= 1
@@ -196,6 +219,8 @@ def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
         mk_last[k] = t
         if mk_state[k] == TENTATIVE and mk_hits[k] >= confirm_hits:
             mk_state[k] = CONFIRMED
+        if cfg.oracle:
+            continue
         best, err = best_surface(z, start, end, widths)
         own = abs(point_segment_distance(z, start[s], end[s]) - widths[s])
         if best != s and own - err > switch_margin:
@@ -216,6 +241,8 @@ def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
         if mk_state[k] == TENTATIVE and mk_last[k] < t - cfg.tentative_frames:
             mk_state[k] = FREE
             mk_seg[k] = -1
+    if cfg.oracle:
+        return
 
     taken = np.zeros(obs.shape[0], dtype=np.bool_)
     for n in range(pair_obs.shape[0]):

@@ -74,7 +74,7 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         how = CloudFit(
             limit_weight=cfg.limit_weight, prior_weight=cfg.prior_weight, n_iter=iterations,
             damping=cfg.start_damping, joint_damping=joint_damping, scale=scale,
-            max_step=cfg.start_max_step,
+            max_step=cfg.start_max_step, tolerance=cfg.start_tolerance,
         )  # fmt: skip
         return fit_cloud(r, q, sk, obs, how, rot, start, end)
 

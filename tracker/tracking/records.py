@@ -53,20 +53,22 @@ PoseSolve = namedtuple(
     "damping_down damping_up",
 )
 
-# One start-frame fit into the cloud (tracker.kernels.cloud.fit_cloud).
+# One start-frame fit into the cloud (tracker.kernels.cloud.fit_cloud); it stops early once
+# no step component exceeds ``tolerance`` (m or rad).
 CloudFit = namedtuple(
-    "CloudFit", "limit_weight prior_weight n_iter damping joint_damping scale max_step"
+    "CloudFit", "limit_weight prior_weight n_iter damping joint_damping scale max_step tolerance"
 )
 
 # What the per-frame kernels read of TrackerSettings (see tracker.tracking.settings), with
-# times converted to frames (memory, recycle) and the two pose solves as PoseSolve records.
+# times converted to frames (memory, recycle) and the two pose solves as PoseSolve records;
+# ``oracle``: associate by the recording's true labels (tracker.tracking.track, oracle=True).
 KernelSettings = namedtuple(
     "KernelSettings",
     "gate reacquire_gate reacquire_after min_pairs offset_rate tentative_rate skin_pull "
     "surface_tolerance clearance "
     "confirm_hits tentative_frames switch_margin switch_frames cy_cap refit_every refit_reach "
     "memory recycle max_slide rigid_ratio rigid_frames rigid_floor functional_floor "
-    "functional_ratio solve refit",
+    "functional_ratio fhat_cap oracle solve refit",
 )
 
 
@@ -78,8 +80,10 @@ KernelSettings = namedtuple(
 RestartRule = namedtuple("RestartRule", "lost_frames soft_frames enough n_template bad_share")
 
 # The recording as the frame loop reads it: points (N, 3), the first row of every frame
-# (T + 1,), rows that repeat a point of the same frame (N,), frames that hold such a row (T,).
-Frames = namedtuple("Frames", "points offsets repeated has_repeat")
+# (T + 1,), rows that repeat a point of the same frame (N,), frames that hold such a row (T,);
+# for the oracle (KernelSettings.oracle) the true marker of every row (N,; -1 none) and the
+# segment of every true marker, else both empty.
+Frames = namedtuple("Frames", "points offsets repeated has_repeat labels label_segment")
 
 
 def new_markers(cap: int) -> MarkerState:

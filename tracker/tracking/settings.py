@@ -65,6 +65,8 @@ class TrackerSettings:
     refit_reach: float = 0.08  # m from a cylinder surface for an unlabeled point to pull
     # --- scoring (Eq. 7) ---
     cy_cap: float = 0.1  # m, CY terms are capped at cy_cap^2 (a far ghost is one miss)
+    fhat_cap: float = 0.1  # m^2, a frame's f-hat is capped at this: one bad frame is one
+    # miss, not the recording (40 markers each at the gate, 5 cm, sum to 0.1)
     # --- losing the body and starting again ---
     lost_frames: int = 10  # frames without min_pairs pairs before the body counts as lost
     restart_share: float = 0.5  # share of the template's markers needed to start again
@@ -85,6 +87,7 @@ class TrackerSettings:
     rigid_damping: float = 1e6  # added to the joints' damping: holds them at rest
     prior_weight: float = 1e-3  # pull of every joint towards rest, per rad^2
     start_max_step: float = 0.3  # largest step component of a start fit (m or rad)
+    start_tolerance: float = 1e-4  # m or rad: a start fit whose steps all fall below stops
     shift: float = 0.08  # m: the best fit is tried this much lower and higher too,
     shift_gain: float = 0.5  # and kept when that at least halves its cost
     attach_tolerance: float = 1.5  # times surface_tolerance: how far a start point may be
@@ -163,6 +166,7 @@ RANGES: dict[str, Range] = {
     "cloud_weight": _NON_NEGATIVE,
     "refit_reach": _NON_NEGATIVE,
     "cy_cap": _POSITIVE,
+    "fhat_cap": _POSITIVE,
     "lost_frames": _COUNT,
     "restart_share": _SHARE,
     "soft_lost_share": _SHARE,
@@ -180,15 +184,17 @@ RANGES: dict[str, Range] = {
     "rigid_damping": _NON_NEGATIVE,
     "prior_weight": _NON_NEGATIVE,
     "start_max_step": _POSITIVE,
+    "start_tolerance": _NON_NEGATIVE,  # 0: always every iteration
     "shift": _NON_NEGATIVE,
     "shift_gain": Range(0.0, 1.0, lo_open=True),
     "attach_tolerance": _POSITIVE,
 }
 
 
-def kernel_settings(cfg: TrackerSettings, rate: float) -> KernelSettings:
+def kernel_settings(cfg: TrackerSettings, rate: float, oracle: bool = False) -> KernelSettings:
     """What the per-frame kernels read, for a recording at ``rate`` Hz: times as frames, and
-    the two pose solves (per frame, and the pull towards unlabeled points)."""
+    the two pose solves (per frame, and the pull towards unlabeled points); ``oracle``:
+    associate by the true labels."""
 
     def solve(n_iter, cloud_weight, scale):
         return PoseSolve(
@@ -203,6 +209,7 @@ def kernel_settings(cfg: TrackerSettings, rate: float) -> KernelSettings:
         "recycle": int(cfg.recycle_time * rate),
         "solve": solve(cfg.n_iter, 0.0, 1.0),  # no unlabeled points in the per-frame solve
         "refit": solve(cfg.refit_iterations, cfg.cloud_weight, cfg.robust_scale),
+        "oracle": bool(oracle),
     }
     own = {n: getattr(cfg, n) for n in KernelSettings._fields if n not in derived}
     return KernelSettings(**own, **derived)

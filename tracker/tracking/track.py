@@ -33,7 +33,8 @@ from tracker.body.model import SkeletonArrays
 from tracker.body.template import Skeleton
 from tracker.io.recording import Recording
 from tracker.kernels.frame import track_frames
-from tracker.kernels.markers import CONFIRMED
+from tracker.kernels.kinematics import forward_kinematics
+from tracker.kernels.markers import CONFIRMED, on_skin
 from tracker.tracking.initialize import initialize
 from tracker.tracking.records import Buffers, Frames, MarkerState, Motion, RestartRule, new_markers
 from tracker.tracking.settings import TrackerSettings, kernel_settings
@@ -94,6 +95,7 @@ def track(
     frame_range: tuple[int, int] | None = None,
     settings: TrackerSettings | None = None,
     alpha: tuple[float, ...] = ALPHA,
+    oracle: bool = False,
 ) -> TrackResult:
     """Track ``recording`` with ``skeleton`` and score it.
 
@@ -101,9 +103,18 @@ def track(
     one, else 0. ``frame_range`` (first, end) is the range scored, by default from that
     manual start frame to the end; it does not move with the start frame, and scored frames
     before a later start count as fully unlabeled and uncovered (paper, Section VI-B).
+
+    ``oracle``: track with the true association, read from the recording's ground truth
+    (a simulated recording): every observation of a true marker is paired with that marker
+    on its true segment, put on at the true pose of the start frame; ghosts stay unlabeled,
+    and there is no start fit, re-attachment or restart. Only the solve and the loss remain,
+    so the loss's landscape under the oracle is the floor that the tracker's discrete
+    decisions (association, attachment, restarts) add to (``bench landscape --oracle``).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    if oracle:
+        _check_oracle(recording)
     cfg = settings or TrackerSettings()
     skeleton.template.check_parameters(skeleton.parameters())
     n_t = recording.n_frames
@@ -118,7 +129,7 @@ def track(
 
     cpu0 = time.process_time()
     arr = SkeletonArrays.from_skeleton(skeleton)
-    state = _run(recording, skeleton, arr, start_frame, cfg)
+    state = _run(recording, skeleton, arr, start_frame, cfg, oracle)
     cpu = time.process_time() - cpu0
 
     terms = {k: v[first:end] for k, v in state["terms"].items()}
@@ -177,17 +188,55 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
     return _Body(motion=motion, mk=mk)
 
 
-def _frames(rec: Recording) -> Frames:
-    """The recording as the compiled frame loop reads it."""
+def _check_oracle(rec: Recording) -> None:
+    truth = rec.truth
+    needed = ("marker_segment", "root", "quaternions")
+    if truth is None or any(getattr(truth, n) is None for n in needed):
+        raise ValueError(
+            f"{rec.name}: the oracle needs the true labels, marker segments and poses of a "
+            "simulated recording; this recording has no such ground truth"
+        )
+
+
+def _oracle_body(rec: Recording, arr: SkeletonArrays, t0: int, cap: int, cfg) -> _Body:
+    """The oracle's body at frame t0: the true pose, and every true marker seen there on its
+    true segment (slot and public id = the true marker's index), offset onto the skin."""
+    truth = rec.truth
+    root, quats = truth.root[t0].astype(np.float64), truth.quaternions[t0].astype(np.float64)
+    rot = np.empty((arr.n_bodies, 3, 3))
+    start, end = np.empty((arr.n_segments, 3)), np.empty((arr.n_segments, 3))
+    forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
+    body = _body_from((root, quats, np.zeros(0, np.int64), np.zeros((0, 3))), t0, cap, 0, 1)
+    mk = body.mk
+    a, b = rec.offsets[t0], rec.offsets[t0 + 1]
+    for z, m in zip(rec.points[a:b], truth.labels[a:b], strict=True):
+        if m < 0 or mk.seg[m] >= 0:
+            continue
+        s = int(truth.marker_segment[m])
+        local = rot[arr.body[s]].T @ (z - start[s])
+        mk.seg[m], mk.state[m], mk.hits[m], mk.last[m], mk.ids[m] = s, CONFIRMED, 1, t0, m
+        on_skin(local, arr.bones[s], arr.widths[s], 1.0 if cfg.skin_pull else 0.0, mk.off[m])
+        mk.anchor[m] = mk.off[m]
+    return body
+
+
+def _frames(rec: Recording, oracle: bool = False) -> Frames:
+    """The recording as the compiled frame loop reads it (with the true labels for the
+    oracle)."""
     # a point written twice in a frame is one observation: the tracker sees it once, and
     # the repeat stays unlabeled (it must not become a second marker)
     repeated = rec.repeated_points
     has_repeat = np.zeros(rec.n_frames, dtype=bool)
     at = np.flatnonzero(repeated)
     has_repeat[np.searchsorted(rec.offsets, at, side="right") - 1] = True
+    labels, label_segment = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if oracle:
+        labels = np.ascontiguousarray(rec.truth.labels, dtype=np.int64)
+        label_segment = np.ascontiguousarray(rec.truth.marker_segment, dtype=np.int64)
     return Frames(points=np.ascontiguousarray(rec.points, dtype=np.float64),
                   offsets=np.asarray(rec.offsets, dtype=np.int64), repeated=repeated,
-                  has_repeat=has_repeat)  # fmt: skip
+                  has_repeat=has_repeat, labels=labels,
+                  label_segment=label_segment)  # fmt: skip
 
 
 def _observations(frames: Frames, t: int) -> np.ndarray:
@@ -198,13 +247,17 @@ def _observations(frames: Frames, t: int) -> np.ndarray:
     return frames.points[a + np.flatnonzero(~frames.repeated[a:b])]
 
 
-def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings):
+def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings,
+         oracle: bool = False):  # fmt: skip
     """The frame loop, compiled (:func:`tracker.kernels.frame.track_frames`); it hands back
     to Python only to start again, where the start fits (:mod:`tracker.tracking.initialize`)
     find the body anew and the pose it held competes with them."""
     n_t, nb, ns = rec.n_frames, arr.n_bodies, arr.n_segments
     cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
-    sk, kcfg, frames = arr.for_kernels(), kernel_settings(cfg, rec.rate), _frames(rec)
+    if oracle:
+        cap = max(cap, len(rec.truth.marker_names))
+    sk, kcfg = arr.for_kernels(), kernel_settings(cfg, rec.rate, oracle)
+    frames = _frames(rec, oracle)
     buf = Buffers(rot=np.empty((nb, 3, 3)), start=np.empty((ns, 3)), end=np.empty((ns, 3)),
                   pred=np.zeros((cap, 3)))  # fmt: skip
     hits = cfg.confirm_hits
@@ -215,7 +268,10 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     terms[:t0, 1] = rec.counts()[:t0] * cfg.cy_cap**2
     terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
 
-    body = _body_from(initialize(arr, _observations(frames, t0), cfg), t0, cap, 0, hits)
+    if oracle:
+        body = _oracle_body(rec, arr, t0, cap, cfg)
+    else:
+        body = _body_from(initialize(arr, _observations(frames, t0), cfg), t0, cap, 0, hits)
     restarts = []
     # points needed to start again after losing the body: half the template's markers
     n_template = int(skeleton.template.marker_counts.sum())
