@@ -7,6 +7,8 @@ that SMAC (whose trace depends on the hash seed) is reproducible, and a run that
 or is killed fails alone. Resuming replays the trace through ``ask``/``tell``: every replayed
 suggestion must equal the recorded one, or the run stops with a clear error (the trace is
 left as it is).
+A larger budget than ``run.json``'s continues the run: ``run.json`` is rewritten with the
+new budget (the analysis reads it there), the earlier one kept under ``continued``.
 
 Faults: an evaluation that raises is recorded with status ``crashed`` and told to the
 optimizer as the worst loss of the run so far (``1.0`` before any loss is known); it costs
@@ -112,16 +114,29 @@ def run_conflict(folder: Path, spec: RunSpec) -> str | None:
     return None
 
 
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+
+
 def _check_run_json(folder: Path, spec: RunSpec, bench) -> None:
+    """Write ``run.json`` for a new run; for a run continued to another budget, rewrite its
+    spec's budget (the analysis reads the budget there) and add the earlier one to
+    ``continued``, keeping everything else as first recorded."""
     conflict = run_conflict(folder, spec)
     if conflict:
         raise StudyError(conflict)
-    if (folder / "run.json").exists():
+    path = folder / "run.json"
+    if not path.exists():
+        _write_json(path, {
+            "format": 1, "spec": spec.as_dict(), "benchmark": bench.meta,
+            "environment": environment(), "created": _now(),
+        })  # fmt: skip
         return
-    _write_json(folder / "run.json", {
-        "format": 1, "spec": spec.as_dict(), "benchmark": bench.meta,
-        "environment": environment(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    })  # fmt: skip
+    meta = json.loads(path.read_text())
+    if meta["spec"]["budget"] != spec.budget:
+        meta.setdefault("continued", []).append({"budget": meta["spec"]["budget"], "until": _now()})
+        meta["spec"]["budget"] = spec.budget
+        _write_json(path, meta)
 
 
 def _replay(opt, records, folder):

@@ -45,7 +45,11 @@ class Run:
 
     @property
     def status(self) -> str:
-        return self.result["status"] if self.result else "unfinished"
+        """``result.json``'s status; "unfinished" without one, or when it is of a smaller
+        budget than the spec's (a continuation that has not written its result yet)."""
+        if not self.result or self.result.get("budget", self.spec.budget) < self.spec.budget:
+            return "unfinished"
+        return self.result["status"]
 
 
 def load_runs(root: str | Path) -> list[Run]:

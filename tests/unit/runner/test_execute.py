@@ -17,3 +17,12 @@ def test_a_set_of_your_own_recordings_needs_no_dataset(tmp_path):
     assert study.runs[0].dataset is None and not study.recordings_needed()
     bench = make_benchmark(study.runs[0], tmp_path)
     assert bench.instances == ("tiny_00", "tiny_01") and bench.template.name == "tiny"
+
+
+def test_a_run_continued_to_a_larger_budget_records_the_new_budget(continued):
+    import json
+
+    root, spec, _ = continued
+    run = json.loads((root / spec.path / "run.json").read_text())
+    assert run["spec"]["budget"] == 12.0
+    assert run["continued"][0]["budget"] == 5.0  # the earlier budget stays on record
