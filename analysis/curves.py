@@ -34,3 +34,10 @@ class Curve:
     def final(self) -> float:
         """Loss of the last incumbent (at the run's end)."""
         return float(self.loss[-1])
+
+    @property
+    def at_budget(self) -> float:
+        """Loss of the incumbent at the run's budget: Table I's value, the cut where Fig. 2
+        ends. A run stops once it has spent its budget, so its last evaluation overshoots
+        it; an incumbent found by that evaluation is not counted (NaN if it was the first)."""
+        return float(self.at([self.budget])[0])

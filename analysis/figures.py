@@ -30,11 +30,12 @@ def fig2(f, out: Path, main: dict) -> None:
 
 
 def table1(f, out: Path, main: dict) -> None:
-    """Mean final validated loss per set and optimizer, with Welch t-test marks."""
+    """Mean validated loss at the budget per set and optimizer (``Curve.at_budget``, the
+    cut of Fig. 2), with Welch t-test marks."""
     from analysis.stats import mark_table
     from analysis.table1 import table1_caption, table1_markdown, write_table1
 
-    final = {n: {o: [c.final for c in cs] for o, cs in f.curves[n].items()} for n in main
+    final = {n: {o: [c.at_budget for c in cs] for o, cs in f.curves[n].items()} for n in main
              if f.curves.get(n)}  # fmt: skip
     if not final:
         return

@@ -97,7 +97,7 @@ def _blocks(f) -> list[tuple]:
         b.append(("pre", line))
     b.append(("h2", "Fig. 2: incumbent loss over budget"))
     _figure(b, f, "fig2", "Fig. 2")
-    b.append(("h2", "Table I: mean final loss"))
+    b.append(("h2", "Table I: mean loss at the budget"))
     if "table1_markdown" in f.numbers:
         b.append(("table", f.numbers["table1_markdown"]))
     b.append(("p", PAPER_TABLE_I))

@@ -58,7 +58,8 @@ def table1_caption(table: TableI) -> str:
         refs.append("manual: loss of the first manual guess")
     tail = f" {'; '.join(refs)}; {MISSING}: not available." if refs else ""
     return (
-        f"Mean final loss across {runs}; bold: best mean; underlined: not significantly "
+        "Mean loss at the budget (of the incumbent when the budget ran out, where Fig. 2 "
+        f"ends) across {runs}; bold: best mean; underlined: not significantly "
         f"different from the best (unpaired Welch t-test, p = {table.alpha:g}).{tail}"
     )
 
