@@ -129,9 +129,10 @@ class Benchmark(ABC):
             },
         )
 
-    def nominal_cost(self, instance: str) -> float:
-        """What one evaluation on ``instance`` normally costs; a crashed evaluation is
-        charged this, so a run of crashes still spends its budget."""
+    def nominal_cost(self, config: dict, instance: str) -> float:
+        """What evaluating ``config`` on ``instance`` costs when it runs through; a crashed
+        evaluation is charged this (as much as it would have cost, no more), so a run of
+        crashes still spends its budget."""
         return 1.0
 
     @property

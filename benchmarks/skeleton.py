@@ -140,8 +140,9 @@ class SkeletonBenchmark(Benchmark):
         except ValueError as exc:
             raise ConfigurationError(f"{self.name}: {exc}") from None
         rec = self._by_name[instance]
-        start = values.get(self.start_parameter(instance), self.start_at)
-        result = track(rec, skeleton, start_frame=start, objective=self.objective)
+        result = track(
+            rec, skeleton, start_frame=self._start(values, rec), objective=self.objective
+        )
         info = {
             **{f"mean_{k}": v for k, v in result.components.items()},
             "frames": result.frames_tracked,
@@ -151,8 +152,23 @@ class SkeletonBenchmark(Benchmark):
         }
         return Evaluation(result.loss, float(result.frames_tracked), info)
 
-    def nominal_cost(self, instance):
-        return float(self._by_name[instance].n_frames)
+    def _start(self, values, rec: Recording) -> int:
+        """The frame tracking ``rec`` starts at: the configuration's start frame, else
+        ``start_at``, else the manual one."""
+        start = values.get(self.start_parameter(rec.name), self.start_at)
+        return self._manual(rec) if start is None else int(start)
+
+    def nominal_cost(self, config, instance):
+        """The frames from the start frame to the end: what tracking would have covered
+        (a start frame that is no frame of the recording counts as the manual one)."""
+        rec = self._by_name[instance]
+        try:
+            start = self._start(config, rec)
+        except (TypeError, ValueError):
+            start = self._manual(rec)
+        if not 0 <= start < rec.n_frames:
+            start = self._manual(rec)
+        return float(rec.n_frames - start)
 
     @property
     def meta(self):

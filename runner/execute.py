@@ -10,9 +10,12 @@ left as it is).
 A larger budget than ``run.json``'s continues the run: ``run.json`` is rewritten with the
 new budget (the analysis reads it there), the earlier one kept under ``continued``.
 
-Faults: an evaluation that raises is recorded with status ``crashed`` and told to the
-optimizer as the worst loss of the run so far (``1.0`` before any loss is known); it costs
-the instance's nominal cost (the recording's frames), so the budget still runs out. An
+Faults: an evaluation that raises (or returns a non-finite loss) is recorded with status
+``crashed`` and told to the optimizer as the worst loss of the run so far (``1.0`` before
+any loss is known), with an empty info: the one crash rule, the runner's, documented on
+``optimizers.Optimizer.tell``. It costs what the evaluation would have cost
+(``Benchmark.nominal_cost``: the frames from its start frame on), so the budget still
+runs out. An
 optimizer that raises fails its run: the traceback goes to ``error.txt`` and
 ``result.json`` says ``failed``.
 """
@@ -221,7 +224,7 @@ def _step(opt, bench, spec, worst) -> dict:
     except Exception as exc:  # recorded, penalised, and the run goes on
         todo = bench.instances if trial.instance is None else (trial.instance,)
         loss, info, status = None, {}, "crashed"
-        cost = float(sum(bench.nominal_cost(i) for i in todo))
+        cost = float(sum(bench.nominal_cost(trial.config, i) for i in todo))
         error = f"{type(exc).__name__}: {exc}"
     cpu_time, wall_time = time.process_time() - cpu0, time.perf_counter() - wall0
     told = loss if loss is not None else (worst if worst is not None else FIRST_CRASH_LOSS)

@@ -1,10 +1,11 @@
-"""Plugins the runner tests load by 'module:Class' path in a child process: a benchmark
-whose evaluations crash in part of the space, and optimizers that crash or are not
-deterministic."""
+"""Plugins the runner tests load by 'module:Class' path in a child process: benchmarks
+whose evaluations crash (in part of the space, or always), and optimizers that crash or
+are not deterministic."""
 
 import random
 
 from benchmarks import Branin
+from benchmarks.skeleton import SkeletonBenchmark
 from optimizers.random_search import RandomSearch
 
 
@@ -17,6 +18,13 @@ class CrashingBranin(Branin):
         if values["x1"] > 5.0:
             raise RuntimeError(f"simulated tracker failure at x1={values['x1']:.3f}")
         return super()._evaluate(values, instance, seed)
+
+
+class CrashingSkeleton(SkeletonBenchmark):
+    """The skeleton benchmark with a tracker that always fails."""
+
+    def _evaluate(self, values, instance, seed):
+        raise RuntimeError("simulated tracker failure")
 
 
 class CrashingOptimizer(RandomSearch):

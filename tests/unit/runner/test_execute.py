@@ -1,6 +1,7 @@
 """runner.execute: a study set's benchmark built from its options."""
 
 from runner.study import study_from_dict
+from runner.trace import read_trace
 
 
 def test_a_set_of_your_own_recordings_needs_no_dataset(tmp_path):
@@ -26,3 +27,18 @@ def test_a_run_continued_to_a_larger_budget_records_the_new_budget(continued):
     run = json.loads((root / spec.path / "run.json").read_text())
     assert run["spec"]["budget"] == 12.0
     assert run["continued"][0]["budget"] == 5.0  # the earlier budget stays on record
+
+
+def test_a_crashed_evaluation_costs_the_frames_it_would_have_tracked(tmp_path):
+    from runner.execute import execute_run, make_benchmark
+    from runner.study import RunSpec
+
+    options = {"dataset": "tiny", "profile": "small", "start_at": 100}
+    spec = RunSpec(study="s", set_name="tiny", optimizer="random", seed_index=0, seed=3,
+                   budget=1.0, benchmark="tests.runner_plugins:CrashingSkeleton",
+                   benchmark_options=options)  # fmt: skip
+    execute_run(spec, tmp_path)
+    (crash,) = read_trace(tmp_path / spec.path / "trace.jsonl")
+    recordings = make_benchmark(spec, tmp_path).recordings
+    assert crash["status"] == "crashed"
+    assert crash["cost"] == sum(r.n_frames - 100 for r in recordings)
