@@ -13,8 +13,9 @@ mean (Eq. 12). ``racing = True`` if it races challengers against an incumbent ac
 instances (SMAC's intensification); a racing optimizer accepts ``include_default=True``,
 which starts the race from the space's default. ``incumbent()`` defaults to the best
 configuration told so far.
-The public ``ask``/``tell`` live here and validate (a NaN loss, an unknown trial, a
-configuration outside the space are clear errors), so no plugin can skip the checks.
+The public ``ask``/``tell`` live here and validate (a NaN or infinite loss, an unknown
+trial, a configuration outside the space are clear errors), so no plugin can skip the
+checks; a crashed evaluation never reaches a plugin as ``inf`` (see :meth:`Optimizer.tell`).
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ class Optimizer(ABC):
 
     @abstractmethod
     def _tell(self, trial: Trial, loss: float, info: dict) -> None:
-        """Learn from the loss of ``trial`` (``inf`` for a crashed evaluation)."""
+        """Learn from the (finite) loss of ``trial``; a crash comes as told by ``tell``."""
 
     # ----- public, validated ----------------------------------------------------------------
     def ask(self) -> Trial:
@@ -92,14 +93,23 @@ class Optimizer(ABC):
         return trial
 
     def tell(self, trial: Trial, loss: float, info: dict | None = None) -> None:
+        """Tell ``trial``'s loss. The crash rule, decided by the runner for every optimizer
+        alike (``runner.execute``): an evaluation that crashed is told as an ordinary loss,
+        the worst loss told in the run so far (1.0 before any), with an empty ``info``. A
+        loss is therefore always finite; NaN and inf are refused, so no plugin needs (or
+        has) a rule of its own."""
         if trial.id not in self._pending:
             raise OptimizerError(f"{self.name}: trial {trial.id} was not asked or is told twice")
         try:
             loss = float(loss)
         except (TypeError, ValueError):
             raise OptimizerError(f"{self.name}: loss {loss!r} is not a number") from None
-        if math.isnan(loss):
-            raise OptimizerError(f"{self.name}: loss of trial {trial.id} is NaN")
+        if not math.isfinite(loss):
+            what = "NaN" if math.isnan(loss) else loss
+            raise OptimizerError(
+                f"{self.name}: loss of trial {trial.id} is {what}; a crashed evaluation is "
+                "told as the run's worst loss so far (Optimizer.tell)"
+            )
         del self._pending[trial.id]
         self._history.append((trial, loss))
         self._tell(trial, loss, dict(info or {}))

@@ -2,7 +2,6 @@
 with expected improvement: the off-the-shelf GP baseline. ``skopt-gp-lcb`` uses the lower
 confidence bound instead."""
 
-import numpy as np
 from ConfigSpace.hyperparameters import FloatHyperparameter, IntegerHyperparameter
 from skopt import Optimizer as SkoptOptimizer
 from skopt.space import Integer as SkInteger
@@ -53,10 +52,7 @@ class SkoptGP(Optimizer):
         return Trial(trial_id, config)
 
     def _tell(self, trial, loss, info):
-        x = self._asked.pop(trial.id)
-        finite = [y for y in self._opt.yi if np.isfinite(y)]
-        penalty = (max(finite) + 1.0) if finite else 1e6  # a crash counts as worst-seen + 1
-        self._opt.tell(x, loss if np.isfinite(loss) else penalty)
+        self._opt.tell(self._asked.pop(trial.id), loss)
 
 
 @register("skopt-gp-lcb")

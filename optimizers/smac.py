@@ -13,7 +13,6 @@ confidence bound (SMAC's LCB, the minimising form of UCB) instead of expected im
 
 import tempfile
 
-import numpy as np
 from smac import HyperparameterOptimizationFacade as HPO
 from smac import Scenario
 from smac.acquisition.function import LCB
@@ -37,7 +36,7 @@ class SMAC(Optimizer):
     racing = True
 
     def __init__(self, space, instances=("default",), seed=0, output_directory=None,
-                 crash_cost=1.0, n_initial=10, include_default=False, **options):  # fmt: skip
+                 n_initial=10, include_default=False, **options):  # fmt: skip
         """``include_default``: the space's default configuration (for a skeleton, the
         start template) joins the initial design (SMAC evaluates it after the ``n_initial``
         Sobol points), so the racing measures challengers against it; ``bonebench fit``
@@ -55,7 +54,6 @@ class SMAC(Optimizer):
             seed=seed,
             output_directory=out,
             name=f"{self.name}-{seed}",
-            crash_cost=crash_cost,
         )
         intensifier = HPO.get_intensifier(scenario, max_config_calls=len(self.instances))
         # the facade's default initial design is 10 points per dimension, capped by n_trials;
@@ -95,11 +93,7 @@ class SMAC(Optimizer):
         return Trial(trial_id, dict(info.config), instance=info.instance)
 
     def _tell(self, trial, loss, info):
-        crashed = not np.isfinite(loss)
-        value = TrialValue(
-            cost=self._smac.scenario.crash_cost if crashed else loss,
-            status=StatusType.CRASHED if crashed else StatusType.SUCCESS,
-        )
+        value = TrialValue(cost=loss, status=StatusType.SUCCESS)
         self._smac.tell(self._infos.pop(trial.id), value)
 
     def incumbent(self):

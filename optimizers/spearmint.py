@@ -26,12 +26,8 @@ little noise" one, and only long stepped-out intervals cross between them. On Ha
 m = 5, -3.23 with m = 10 and -3.28 with m = 50.
 
 Initial design: the first ``n_initial`` asks (default 10, as the other plugins) are
-points of a scrambled Sobol sequence; the design continues while fewer than two finite
-losses are known.
-
-Crashes: a loss told as ``inf`` is replaced by the worst finite loss plus one standard
-deviation of the finite losses (after standardising by them: max + 1), so the GP sees a
-bad but finite value and never inf or NaN.
+points of a scrambled Sobol sequence; the design continues while fewer than two losses
+are known. (A crash arrives as an ordinary loss, by the runner's rule: ``Optimizer.tell``.)
 
 Determinism: design, chain and search draw from three generators spawned from ``seed``;
 nothing global is used, so one seed gives one trial sequence.
@@ -87,19 +83,14 @@ def _blas_threads(n: int | None):
 
 
 def standardised_targets(losses) -> np.ndarray:
-    """Losses standardised by the mean and std of the finite ones; each ``inf`` (a crash)
-    becomes the largest standardised finite value plus one. Needs a finite loss."""
+    """Losses standardised by their mean and standard deviation (a std of nearly 0
+    counts as 1). Needs a loss."""
     y = np.asarray(losses, dtype=float)
-    finite = np.isfinite(y)
-    if not finite.any():
-        raise ValueError("need at least one finite loss")
-    mu = y[finite].mean()
-    sd = y[finite].std()
+    if not y.size:
+        raise ValueError("need at least one loss")
+    mu, sd = y.mean(), y.std()
     sd = sd if sd > 1e-12 * max(1.0, abs(mu)) else 1.0
-    z = np.empty_like(y)
-    z[finite] = (y[finite] - mu) / sd
-    z[~finite] = z[finite].max() + 1.0
-    return z
+    return (y - mu) / sd
 
 
 class _CubeMap:
@@ -217,8 +208,7 @@ class Spearmint(Optimizer):
 
     # ----- hooks --------------------------------------------------------------------------
     def _ask(self, trial_id):
-        n_finite = int(np.isfinite(self._losses).sum()) if self._losses else 0
-        if self._n_design < self.n_initial or n_finite < 2:
+        if self._n_design < self.n_initial or len(self._losses) < 2:
             u = self._next_design_point()
         else:
             with _blas_threads(self.blas_threads):

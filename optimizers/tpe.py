@@ -60,6 +60,6 @@ class TPE(Optimizer):
 
     def _tell(self, trial, loss, info):
         doc = self._docs.pop(trial.id)
-        doc["result"] = {"loss": loss if np.isfinite(loss) else 1e12, "status": STATUS_OK}
+        doc["result"] = {"loss": loss, "status": STATUS_OK}
         doc["state"] = JOB_STATE_DONE
         self._trials.refresh()

@@ -1,9 +1,9 @@
-"""optimizers.base: validated ask/tell; a crash told as inf keeps every optimizer going."""
+"""optimizers.base: validated ask/tell, finite losses only (the runner's crash rule)."""
 
 import pytest
 
 from benchmarks import Branin
-from optimizers import OptimizerError, get_optimizer
+from optimizers import OptimizerError
 from optimizers.random_search import RandomSearch
 
 
@@ -17,11 +17,8 @@ def test_nan_loss_and_unknown_trials_are_refused():
         opt.tell(trial, 1.0)
 
 
-def test_a_crashed_evaluation_told_as_inf_keeps_the_optimizer_going():
-    bench = Branin()
-    for name in ("tpe", "skopt-gp", "smac", "spearmint"):
-        opt = get_optimizer(name)(bench.configuration_space(), seed=0)
-        for i in range(12):
-            trial = opt.ask()
-            opt.tell(trial, float("inf") if i % 4 == 0 else bench.evaluate(trial.config).loss)
-        assert opt.incumbent() is not None
+def test_an_infinite_loss_is_refused_since_the_runner_tells_crashes_as_finite_losses():
+    opt = RandomSearch(Branin().configuration_space(), seed=0)
+    trial = opt.ask()
+    with pytest.raises(OptimizerError, match="worst loss so far"):
+        opt.tell(trial, float("inf"))

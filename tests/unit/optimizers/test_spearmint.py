@@ -1,5 +1,5 @@
 """The Spearmint-like optimizer plugin (optimizers.spearmint): it optimizes, reproduces its
-seed, survives crashes and respects integer and log spaces."""
+seed and respects integer and log spaces."""
 
 import math
 
@@ -76,36 +76,17 @@ def test_different_seeds_give_different_trial_sequences():
     assert a[0] != b[0] and a[-1] != b[-1]
 
 
-def test_a_crash_is_told_to_the_gp_as_the_worst_finite_loss_plus_one_std():
-    z = standardised_targets([1.0, 3.0, math.inf, 2.0])
-    finite = np.array([1.0, 3.0, 2.0])
-    assert np.allclose(z[[0, 1, 3]], (finite - finite.mean()) / finite.std())
-    assert z[2] == pytest.approx(z[1] + 1.0)
-    assert np.all(np.isfinite(z))
+def test_losses_are_standardised_by_their_mean_and_std():
+    z = standardised_targets([1.0, 3.0, 2.0])
+    assert np.allclose(z, (np.array([1.0, 3.0, 2.0]) - 2.0) / np.std([1.0, 3.0, 2.0]))
 
 
-def test_crashed_evaluations_do_not_break_the_next_ask():
-    bench = Branin()
-    space = bench.configuration_space()
-    opt = Spearmint(space, seed=0, n_initial=4, **FAST)
-    for i in range(10):
-        trial = opt.ask()  # the base class checks the configuration is in the space
-        crashed = i % 3 == 0 or i == 9
-        opt.tell(trial, math.inf if crashed else bench.evaluate(trial.config).loss)
-    trial = opt.ask()
-    assert all(space[k].lower <= v <= space[k].upper for k, v in trial.config.items())
-    assert np.isfinite(opt.last_fit["best_score"])
-
-
-def test_only_crashes_keep_the_initial_design_going():
+def test_the_initial_design_goes_on_until_two_losses_are_known():
     space = ConfigurationSpace(space=[Float("x", (0.0, 1.0)), Float("y", (0.0, 1.0))])
-    opt = Spearmint(space, seed=0, n_initial=2, **FAST)
-    seen = set()
-    for _ in range(6):
-        trial = opt.ask()
-        opt.tell(trial, math.inf)
-        seen.add(tuple(trial.config.values()))
-    assert len(seen) == 6 and opt.last_fit == {}  # distinct design points, no GP fitted
+    opt = Spearmint(space, seed=0, n_initial=1, **FAST)
+    opt.tell(opt.ask(), 1.0)
+    opt.tell(opt.ask(), 2.0)
+    assert opt.last_fit == {}  # both from the Sobol design, no GP fitted yet
 
 
 def test_integer_and_log_float_hyperparameters_come_back_in_range_with_their_types():
