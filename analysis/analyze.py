@@ -53,7 +53,7 @@ def collect(root: str | Path):
     references = json.loads(path.read_text())
     for name, rs in sets.items():
         for r in rs.runs:
-            losses.learn(r.spec, rs.instances, r.records)
+            losses.learn(r.spec, rs.instances, r.records, r.benchmark.get("identity", {}))
         rs.references = references.get(name, {})
     return sets, losses
 

@@ -31,6 +31,7 @@ import traceback
 from pathlib import Path
 
 from runner.environment import environment
+from runner.objective import objective_identity, recordings_folder
 from runner.study import RunSpec, StudyError
 from runner.trace import TraceWriter, read_trace, repair_torn_tail
 
@@ -45,10 +46,6 @@ class ReplayError(StudyError):
 
 class OptimizerCrash(Exception):
     """The optimizer raised in ask or tell."""
-
-
-def recordings_folder(root: Path, profile: str, data_seed: int) -> Path:
-    return Path(root) / "recordings" / f"{profile}-seed{data_seed}"
 
 
 def make_benchmark(spec: RunSpec, root: Path):
@@ -121,18 +118,20 @@ def _now() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%S%z")
 
 
-def _check_run_json(folder: Path, spec: RunSpec, bench) -> None:
+def _check_run_json(root: Path, spec: RunSpec, bench) -> None:
     """Write ``run.json`` for a new run; for a run continued to another budget, rewrite its
     spec's budget (the analysis reads the budget there) and add the earlier one to
-    ``continued``, keeping everything else as first recorded."""
+    ``continued``, keeping everything else as first recorded (the benchmark's meta with
+    the objective's identity, :mod:`runner.objective`, among it)."""
+    folder = root / spec.path
     conflict = run_conflict(folder, spec)
     if conflict:
         raise StudyError(conflict)
     path = folder / "run.json"
     if not path.exists():
         _write_json(path, {
-            "format": 1, "spec": spec.as_dict(), "benchmark": bench.meta,
-            "environment": environment(), "created": _now(),
+            "format": 1, "spec": spec.as_dict(), "environment": environment(), "created": _now(),
+            "benchmark": {**bench.meta, "identity": objective_identity(spec, root)},
         })  # fmt: skip
         return
     meta = json.loads(path.read_text())
@@ -165,7 +164,7 @@ def execute_run(spec: RunSpec, root: str | Path) -> dict:
     trace_path = folder / "trace.jsonl"
     started = time.perf_counter()
     bench = make_benchmark(spec, root)
-    _check_run_json(folder, spec, bench)
+    _check_run_json(root, spec, bench)
     repair_torn_tail(trace_path)
     records = read_trace(trace_path)
     spent = sum(r["cost"] for r in records)

@@ -1,6 +1,13 @@
 """Validated losses, read only: what the traces and ``<results>/validation.jsonl`` know of a
 (configuration, recording). The analysis asks here; :mod:`runner.validate` adds the
-tracking of what is missing."""
+tracking of what is missing.
+
+A loss is filed under its benchmark key: the run settings that define the objective and
+the objective's identity (:mod:`runner.objective`: benchmark and simulator versions, a hash
+of the recordings). After a version change or with other recordings the key differs, so
+older entries of ``validation.jsonl`` are ignored (not deleted) and tracked again, and a
+trace's losses count only when its ``run.json`` records the identity of today.
+"""
 
 from __future__ import annotations
 
@@ -9,17 +16,22 @@ from pathlib import Path
 
 import numpy as np
 
+from runner.objective import objective_identity
 from runner.study import RunSpec
 from runner.trace import read_trace
 
 __all__ = ["ValidatedLosses", "benchmark_key", "config_key"]
 
 
-def benchmark_key(spec: RunSpec) -> str:
-    """What makes two runs' objectives the same function (the optimizer and seed do not)."""
+def benchmark_key(spec: RunSpec, identity: dict | None = None) -> str:
+    """What makes two runs' objectives the same function (the optimizer and seed do not):
+    the spec's fields of the objective and, given, the objective's identity."""
     fields = ("benchmark", "dataset", "profile", "data_seed", "objective", "start_frame",
               "recording", "benchmark_options")  # fmt: skip
-    return json.dumps({f: getattr(spec, f) for f in fields}, sort_keys=True)
+    key = {f: getattr(spec, f) for f in fields}
+    if identity is not None:
+        key["identity"] = identity
+    return json.dumps(key, sort_keys=True)
 
 
 def config_key(config: dict) -> str:
@@ -36,14 +48,30 @@ class ValidatedLosses:
         self.known: dict[tuple[str, str, str], float] = {}  # (benchmark, config, instance)
         self.instances: dict[str, tuple[str, ...]] = {}
         self.specs: dict[str, RunSpec] = {}
+        self._identities: dict[str, dict] = {}  # benchmark_key(spec) -> identity of today
         for r in read_trace(self.cache_path):
             self.known[(r["benchmark"], r["config_key"], r["instance"])] = r["loss"]
 
-    def learn(self, spec: RunSpec, instances, records: list[dict]) -> None:
-        """Per-recording losses that a run's trace holds already."""
-        key = benchmark_key(spec)
+    def identity(self, spec: RunSpec) -> dict:
+        """The objective's identity as the files and code are now (computed once)."""
+        plain = benchmark_key(spec)
+        if plain not in self._identities:
+            self._identities[plain] = objective_identity(spec, self.root)
+        return self._identities[plain]
+
+    def key(self, spec: RunSpec) -> str:
+        """The versioned benchmark key losses of ``spec`` are filed under."""
+        return benchmark_key(spec, self.identity(spec))
+
+    def learn(self, spec: RunSpec, instances, records: list[dict], made_with=None) -> None:
+        """Per-recording losses that a run's trace holds already. ``made_with``: the
+        identity in the run's ``run.json``; a trace made with another one (or none, before
+        identities were recorded) teaches nothing. None: the records are of today's."""
+        key = self.key(spec)
         self.instances[key] = tuple(instances)
         self.specs.setdefault(key, spec)
+        if made_with is not None and made_with != self.identity(spec):
+            return
         for r in records:
             if r["status"] != "ok":
                 continue
@@ -57,7 +85,7 @@ class ValidatedLosses:
                 self.known[(key, ck, instances[0])] = r["loss"]
 
     def losses(self, spec: RunSpec, config: dict) -> dict[str, float]:
-        key, ck = benchmark_key(spec), config_key(config)
+        key, ck = self.key(spec), config_key(config)
         missing = [i for i in self.instances[key] if (key, ck, i) not in self.known]
         if missing:
             raise KeyError(f"{spec.set_name}: not validated on {missing}; validate first "

@@ -56,7 +56,7 @@ class Validator(ValidatedLosses):
         self.tracked = 0  # evaluations this validator ran itself
 
     def need(self, spec: RunSpec, config: dict) -> None:
-        key = benchmark_key(spec)
+        key = self.key(spec)
         ck = config_key(config)
         for inst in self.instances[key]:
             if (key, ck, inst) not in self.known:
@@ -148,15 +148,15 @@ def validate_results(root: str | Path, workers: int | None = None, progress: boo
     sets = run_sets(root)
     validator = Validator(root, workers=workers)
     for rs in sets.values():
+        if rs.spec.benchmark == "skeleton":  # first: it simulates recordings that are missing
+            rs.references = reference_configs(rs.spec, root)  # or of another simulator
         for r in rs.runs:
-            validator.learn(r.spec, rs.instances, r.records)
+            validator.learn(r.spec, rs.instances, r.records, r.benchmark.get("identity", {}))
         for r in rs.runs:
             for _, config in incumbent_changes(r.records):
                 validator.need(r.spec, config)
-        if rs.spec.benchmark == "skeleton":
-            rs.references = reference_configs(rs.spec, root)
-            for config in rs.references.values():
-                validator.need(rs.spec, config)
+        for config in rs.references.values():
+            validator.need(rs.spec, config)
     (root / REFERENCES).write_text(
         json.dumps({n: rs.references for n, rs in sets.items()}, indent=1) + "\n"
     )

@@ -1,0 +1,19 @@
+"""runner.losses: validated losses read from traces and validation.jsonl."""
+
+import pytest
+
+from runner.losses import ValidatedLosses
+from runner.study import RunSpec
+
+SPEC = RunSpec(study="s", set_name="branin", optimizer="random", seed_index=0, seed=0,
+               budget=1.0, benchmark="branin")  # fmt: skip
+CONFIG = {"x1": 0.0, "x2": 1.0}
+RECORD = {"status": "ok", "config": CONFIG, "instance": None, "loss": 17.5, "info": {}}
+
+
+def test_a_trace_made_with_another_benchmark_version_teaches_nothing(tmp_path):
+    losses = ValidatedLosses(tmp_path)
+    made_with = {**losses.identity(SPEC), "benchmark": "0"}
+    losses.learn(SPEC, ["default"], [RECORD], made_with)
+    with pytest.raises(KeyError, match="not validated"):
+        losses.loss(SPEC, CONFIG)
