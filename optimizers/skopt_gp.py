@@ -1,6 +1,11 @@
 """scikit-optimize's Gaussian process (Matern 5/2 ARD, maximum-likelihood hyperparameters)
 with expected improvement: the off-the-shelf GP baseline. ``skopt-gp-lcb`` uses the lower
-confidence bound instead."""
+confidence bound instead.
+
+skopt is told standardised losses (:mod:`optimizers.exploration`; all of them again at
+each tell, as mean and spread move), so its EI margin ``xi`` and LCB factor ``kappa``
+(passed as ``acq_func_kwargs``) are in units of the losses' spread whatever the benchmark.
+"""
 
 from ConfigSpace.hyperparameters import FloatHyperparameter, IntegerHyperparameter
 from skopt import Optimizer as SkoptOptimizer
@@ -8,6 +13,7 @@ from skopt.space import Integer as SkInteger
 from skopt.space import Real
 
 from optimizers.base import Optimizer, OptimizerError, Trial
+from optimizers.exploration import EI_XI, KAPPA, standardised_targets
 from optimizers.registry import register
 
 
@@ -35,11 +41,13 @@ class SkoptGP(Optimizer):
             dims,
             base_estimator="GP",
             acq_func=self.acq_func,
+            acq_func_kwargs={"xi": EI_XI, "kappa": KAPPA},
             n_initial_points=n_initial_points,
             initial_point_generator="sobol",
             random_state=seed,
         )
         self._asked = {}
+        self._losses: list[float] = []  # as told; skopt holds them standardised
 
     def _ask(self, trial_id):
         x = self._opt.ask()
@@ -52,7 +60,10 @@ class SkoptGP(Optimizer):
         return Trial(trial_id, config)
 
     def _tell(self, trial, loss, info):
-        self._opt.tell(self._asked.pop(trial.id), loss)
+        self._losses.append(loss)
+        z = standardised_targets(self._losses)
+        self._opt.yi[:] = z[:-1].tolist()  # the earlier ones, on today's mean and spread
+        self._opt.tell(self._asked.pop(trial.id), float(z[-1]))
 
 
 @register("skopt-gp-lcb")

@@ -8,7 +8,9 @@ is set to the number of recordings; the initial design is ``n_initial`` points (
 facade's default, 10 per dimension, assumes a trial count we do not set); SMAC blocks on
 ``input()`` when an output folder holds another run, so every run gets its own folder and
 ``overwrite=True``. ``smac-ucb`` uses the
-confidence bound (SMAC's LCB, the minimising form of UCB) instead of expected improvement.
+confidence bound (SMAC's LCB, the minimising form of UCB) instead of expected improvement,
+with the exploration rule of every UCB variant (:mod:`optimizers.exploration`): a fixed
+factor, not SMAC's default one growing with the number of observations.
 """
 
 import tempfile
@@ -21,6 +23,7 @@ from smac.runhistory.dataclasses import TrialInfo, TrialValue
 from smac.runhistory.enumerations import StatusType
 
 from optimizers.base import Optimizer, Trial
+from optimizers.exploration import KAPPA
 from optimizers.registry import register
 
 
@@ -106,4 +109,4 @@ class SMACUCB(SMAC):
     name = "smac-ucb"
 
     def _acquisition(self, scenario):
-        return LCB(beta=2.0)
+        return LCB(beta=KAPPA**2, update_beta=False)  # mu - sqrt(beta) sigma

@@ -6,7 +6,8 @@ and scipy. ``spearmint-ucb`` averages the lower confidence bound instead of EI.
 Each ask, once the initial design is told:
 
 1. Inputs are mapped to the unit cube (log scale for log hyperparameters; integers get
-   equal-width cells and are rounded on the way back) and the losses standardised.
+   equal-width cells and are rounded on the way back) and the losses standardised
+   (:mod:`optimizers.exploration`).
 2. The hyperparameter chain (:class:`optimizers.gp.HyperPosterior`) is continued from its
    last state: ``burn_in`` (100) sweeps of a coordinate-wise slice sampler on the first
    fit, ``later_burn_in`` (5) on later ones, then ``n_samples`` (10) samples, one a sweep.
@@ -51,6 +52,7 @@ from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from optimizers.base import Optimizer, OptimizerError, Trial
+from optimizers.exploration import KAPPA, standardised_targets
 from optimizers.gp import (
     GPPosterior,
     HyperPosterior,
@@ -60,7 +62,7 @@ from optimizers.gp import (
 )
 from optimizers.registry import register
 
-__all__ = ["Spearmint", "SpearmintUCB", "standardised_targets"]
+__all__ = ["Spearmint", "SpearmintUCB"]
 
 _MIN_VAR = 1e-12  # floor on the predictive variance (standardised units)
 
@@ -80,17 +82,6 @@ def _blas_threads(n: int | None):
     if controller is None:
         return contextlib.nullcontext()
     return controller.limit(limits=n, user_api="blas")
-
-
-def standardised_targets(losses) -> np.ndarray:
-    """Losses standardised by their mean and standard deviation (a std of nearly 0
-    counts as 1). Needs a loss."""
-    y = np.asarray(losses, dtype=float)
-    if not y.size:
-        raise ValueError("need at least one loss")
-    mu, sd = y.mean(), y.std()
-    sd = sd if sd > 1e-12 * max(1.0, abs(mu)) else 1.0
-    return (y - mu) / sd
 
 
 class _CubeMap:
@@ -326,11 +317,12 @@ class Spearmint(Optimizer):
 
 @register("spearmint-ucb")
 class SpearmintUCB(Spearmint):
-    """The same, minimising the integrated lower confidence bound mu - kappa * sigma."""
+    """The same, minimising the integrated lower confidence bound mu - kappa * sigma
+    (``kappa``: every UCB variant's, :mod:`optimizers.exploration`)."""
 
     name = "spearmint-ucb"
 
-    def __init__(self, space, instances=("default",), seed=0, kappa=2.0, **options):
+    def __init__(self, space, instances=("default",), seed=0, kappa=KAPPA, **options):
         if not kappa >= 0:
             raise OptimizerError(f"spearmint-ucb: kappa must be >= 0, got {kappa!r}")
         self.kappa = float(kappa)

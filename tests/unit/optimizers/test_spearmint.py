@@ -10,7 +10,7 @@ from ConfigSpace import Categorical, ConfigurationSpace, Float, Integer
 from benchmarks import Branin
 from optimizers import OptimizerError, available, get_optimizer
 from optimizers.loop import optimize
-from optimizers.spearmint import Spearmint, standardised_targets
+from optimizers.spearmint import Spearmint
 
 FAST = {"grid_size": 2000, "n_local": 50, "n_refine": 5}  # small search for quick tests
 
@@ -74,11 +74,6 @@ def test_same_seed_gives_the_same_trial_sequence():
 def test_different_seeds_give_different_trial_sequences():
     a, b = _trace(7), _trace(8)
     assert a[0] != b[0] and a[-1] != b[-1]
-
-
-def test_losses_are_standardised_by_their_mean_and_std():
-    z = standardised_targets([1.0, 3.0, 2.0])
-    assert np.allclose(z, (np.array([1.0, 3.0, 2.0]) - 2.0) / np.std([1.0, 3.0, 2.0]))
 
 
 def test_the_initial_design_goes_on_until_two_losses_are_known():
