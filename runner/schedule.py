@@ -20,7 +20,8 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.execute import make_benchmark, recordings_folder, run_conflict
+from runner.execute import make_benchmark, run_conflict
+from runner.objective import recordings_folder
 from runner.study import RunSpec, Study
 
 __all__ = ["StudySummary", "run_study", "run_in_child"]
