@@ -8,12 +8,13 @@ is set to the number of recordings; the initial design is ``n_initial`` points (
 facade's default, 10 per dimension, assumes a trial count we do not set); SMAC blocks on
 ``input()`` when an output folder holds another run, so every run gets its own folder and
 ``overwrite=True``. ``smac-ucb`` uses the
-confidence bound (SMAC's LCB, the minimising form of UCB) instead of expected improvement.
+confidence bound (SMAC's LCB, the minimising form of UCB) instead of expected improvement,
+with the exploration rule of every UCB variant (:mod:`optimizers.exploration`): a fixed
+factor, not SMAC's default one growing with the number of observations.
 """
 
 import tempfile
 
-import numpy as np
 from smac import HyperparameterOptimizationFacade as HPO
 from smac import Scenario
 from smac.acquisition.function import LCB
@@ -22,6 +23,7 @@ from smac.runhistory.dataclasses import TrialInfo, TrialValue
 from smac.runhistory.enumerations import StatusType
 
 from optimizers.base import Optimizer, Trial
+from optimizers.exploration import KAPPA
 from optimizers.registry import register
 
 
@@ -37,7 +39,7 @@ class SMAC(Optimizer):
     racing = True
 
     def __init__(self, space, instances=("default",), seed=0, output_directory=None,
-                 crash_cost=1.0, n_initial=10, include_default=False, **options):  # fmt: skip
+                 n_initial=10, include_default=False, **options):  # fmt: skip
         """``include_default``: the space's default configuration (for a skeleton, the
         start template) joins the initial design (SMAC evaluates it after the ``n_initial``
         Sobol points), so the racing measures challengers against it; ``bonebench fit``
@@ -55,7 +57,6 @@ class SMAC(Optimizer):
             seed=seed,
             output_directory=out,
             name=f"{self.name}-{seed}",
-            crash_cost=crash_cost,
         )
         intensifier = HPO.get_intensifier(scenario, max_config_calls=len(self.instances))
         # the facade's default initial design is 10 points per dimension, capped by n_trials;
@@ -95,11 +96,7 @@ class SMAC(Optimizer):
         return Trial(trial_id, dict(info.config), instance=info.instance)
 
     def _tell(self, trial, loss, info):
-        crashed = not np.isfinite(loss)
-        value = TrialValue(
-            cost=self._smac.scenario.crash_cost if crashed else loss,
-            status=StatusType.CRASHED if crashed else StatusType.SUCCESS,
-        )
+        value = TrialValue(cost=loss, status=StatusType.SUCCESS)
         self._smac.tell(self._infos.pop(trial.id), value)
 
     def incumbent(self):
@@ -112,4 +109,4 @@ class SMACUCB(SMAC):
     name = "smac-ucb"
 
     def _acquisition(self, scenario):
-        return LCB(beta=2.0)
+        return LCB(beta=KAPPA**2, update_beta=False)  # mu - sqrt(beta) sigma

@@ -6,7 +6,8 @@ and scipy. ``spearmint-ucb`` averages the lower confidence bound instead of EI.
 Each ask, once the initial design is told:
 
 1. Inputs are mapped to the unit cube (log scale for log hyperparameters; integers get
-   equal-width cells and are rounded on the way back) and the losses standardised.
+   equal-width cells and are rounded on the way back) and the losses standardised
+   (:mod:`optimizers.exploration`).
 2. The hyperparameter chain (:class:`optimizers.gp.HyperPosterior`) is continued from its
    last state: ``burn_in`` (100) sweeps of a coordinate-wise slice sampler on the first
    fit, ``later_burn_in`` (5) on later ones, then ``n_samples`` (10) samples, one a sweep.
@@ -26,12 +27,8 @@ little noise" one, and only long stepped-out intervals cross between them. On Ha
 m = 5, -3.23 with m = 10 and -3.28 with m = 50.
 
 Initial design: the first ``n_initial`` asks (default 10, as the other plugins) are
-points of a scrambled Sobol sequence; the design continues while fewer than two finite
-losses are known.
-
-Crashes: a loss told as ``inf`` is replaced by the worst finite loss plus one standard
-deviation of the finite losses (after standardising by them: max + 1), so the GP sees a
-bad but finite value and never inf or NaN.
+points of a scrambled Sobol sequence; the design continues while fewer than two losses
+are known. (A crash arrives as an ordinary loss, by the runner's rule: ``Optimizer.tell``.)
 
 Determinism: design, chain and search draw from three generators spawned from ``seed``;
 nothing global is used, so one seed gives one trial sequence.
@@ -55,6 +52,7 @@ from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from optimizers.base import Optimizer, OptimizerError, Trial
+from optimizers.exploration import KAPPA, standardised_targets
 from optimizers.gp import (
     GPPosterior,
     HyperPosterior,
@@ -64,7 +62,7 @@ from optimizers.gp import (
 )
 from optimizers.registry import register
 
-__all__ = ["Spearmint", "SpearmintUCB", "standardised_targets"]
+__all__ = ["Spearmint", "SpearmintUCB"]
 
 _MIN_VAR = 1e-12  # floor on the predictive variance (standardised units)
 
@@ -84,22 +82,6 @@ def _blas_threads(n: int | None):
     if controller is None:
         return contextlib.nullcontext()
     return controller.limit(limits=n, user_api="blas")
-
-
-def standardised_targets(losses) -> np.ndarray:
-    """Losses standardised by the mean and std of the finite ones; each ``inf`` (a crash)
-    becomes the largest standardised finite value plus one. Needs a finite loss."""
-    y = np.asarray(losses, dtype=float)
-    finite = np.isfinite(y)
-    if not finite.any():
-        raise ValueError("need at least one finite loss")
-    mu = y[finite].mean()
-    sd = y[finite].std()
-    sd = sd if sd > 1e-12 * max(1.0, abs(mu)) else 1.0
-    z = np.empty_like(y)
-    z[finite] = (y[finite] - mu) / sd
-    z[~finite] = z[finite].max() + 1.0
-    return z
 
 
 class _CubeMap:
@@ -217,8 +199,7 @@ class Spearmint(Optimizer):
 
     # ----- hooks --------------------------------------------------------------------------
     def _ask(self, trial_id):
-        n_finite = int(np.isfinite(self._losses).sum()) if self._losses else 0
-        if self._n_design < self.n_initial or n_finite < 2:
+        if self._n_design < self.n_initial or len(self._losses) < 2:
             u = self._next_design_point()
         else:
             with _blas_threads(self.blas_threads):
@@ -336,11 +317,12 @@ class Spearmint(Optimizer):
 
 @register("spearmint-ucb")
 class SpearmintUCB(Spearmint):
-    """The same, minimising the integrated lower confidence bound mu - kappa * sigma."""
+    """The same, minimising the integrated lower confidence bound mu - kappa * sigma
+    (``kappa``: every UCB variant's, :mod:`optimizers.exploration`)."""
 
     name = "spearmint-ucb"
 
-    def __init__(self, space, instances=("default",), seed=0, kappa=2.0, **options):
+    def __init__(self, space, instances=("default",), seed=0, kappa=KAPPA, **options):
         if not kappa >= 0:
             raise OptimizerError(f"spearmint-ucb: kappa must be >= 0, got {kappa!r}")
         self.kappa = float(kappa)

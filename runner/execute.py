@@ -7,10 +7,15 @@ that SMAC (whose trace depends on the hash seed) is reproducible, and a run that
 or is killed fails alone. Resuming replays the trace through ``ask``/``tell``: every replayed
 suggestion must equal the recorded one, or the run stops with a clear error (the trace is
 left as it is).
+A larger budget than ``run.json``'s continues the run: ``run.json`` is rewritten with the
+new budget (the analysis reads it there), the earlier one kept under ``continued``.
 
-Faults: an evaluation that raises is recorded with status ``crashed`` and told to the
-optimizer as the worst loss of the run so far (``1.0`` before any loss is known); it costs
-the instance's nominal cost (the recording's frames), so the budget still runs out. An
+Faults: an evaluation that raises (or returns a non-finite loss) is recorded with status
+``crashed`` and told to the optimizer as the worst loss of the run so far (``1.0`` before
+any loss is known), with an empty info: the one crash rule, the runner's, documented on
+``optimizers.Optimizer.tell``. It costs what the evaluation would have cost
+(``Benchmark.nominal_cost``: the frames from its start frame on), so the budget still
+runs out. An
 optimizer that raises fails its run: the traceback goes to ``error.txt`` and
 ``result.json`` says ``failed``.
 """
@@ -26,6 +31,7 @@ import traceback
 from pathlib import Path
 
 from runner.environment import environment
+from runner.objective import objective_identity, recordings_folder
 from runner.study import RunSpec, StudyError
 from runner.trace import TraceWriter, read_trace, repair_torn_tail
 
@@ -40,10 +46,6 @@ class ReplayError(StudyError):
 
 class OptimizerCrash(Exception):
     """The optimizer raised in ask or tell."""
-
-
-def recordings_folder(root: Path, profile: str, data_seed: int) -> Path:
-    return Path(root) / "recordings" / f"{profile}-seed{data_seed}"
 
 
 def make_benchmark(spec: RunSpec, root: Path):
@@ -112,16 +114,31 @@ def run_conflict(folder: Path, spec: RunSpec) -> str | None:
     return None
 
 
-def _check_run_json(folder: Path, spec: RunSpec, bench) -> None:
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
+
+
+def _check_run_json(root: Path, spec: RunSpec, bench) -> None:
+    """Write ``run.json`` for a new run; for a run continued to another budget, rewrite its
+    spec's budget (the analysis reads the budget there) and add the earlier one to
+    ``continued``, keeping everything else as first recorded (the benchmark's meta with
+    the objective's identity, :mod:`runner.objective`, among it)."""
+    folder = root / spec.path
     conflict = run_conflict(folder, spec)
     if conflict:
         raise StudyError(conflict)
-    if (folder / "run.json").exists():
+    path = folder / "run.json"
+    if not path.exists():
+        _write_json(path, {
+            "format": 1, "spec": spec.as_dict(), "environment": environment(), "created": _now(),
+            "benchmark": {**bench.meta, "identity": objective_identity(spec, root)},
+        })  # fmt: skip
         return
-    _write_json(folder / "run.json", {
-        "format": 1, "spec": spec.as_dict(), "benchmark": bench.meta,
-        "environment": environment(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    })  # fmt: skip
+    meta = json.loads(path.read_text())
+    if meta["spec"]["budget"] != spec.budget:
+        meta.setdefault("continued", []).append({"budget": meta["spec"]["budget"], "until": _now()})
+        meta["spec"]["budget"] = spec.budget
+        _write_json(path, meta)
 
 
 def _replay(opt, records, folder):
@@ -147,7 +164,7 @@ def execute_run(spec: RunSpec, root: str | Path) -> dict:
     trace_path = folder / "trace.jsonl"
     started = time.perf_counter()
     bench = make_benchmark(spec, root)
-    _check_run_json(folder, spec, bench)
+    _check_run_json(root, spec, bench)
     repair_torn_tail(trace_path)
     records = read_trace(trace_path)
     spent = sum(r["cost"] for r in records)
@@ -206,7 +223,7 @@ def _step(opt, bench, spec, worst) -> dict:
     except Exception as exc:  # recorded, penalised, and the run goes on
         todo = bench.instances if trial.instance is None else (trial.instance,)
         loss, info, status = None, {}, "crashed"
-        cost = float(sum(bench.nominal_cost(i) for i in todo))
+        cost = float(sum(bench.nominal_cost(trial.config, i) for i in todo))
         error = f"{type(exc).__name__}: {exc}"
     cpu_time, wall_time = time.process_time() - cpu0, time.perf_counter() - wall0
     told = loss if loss is not None else (worst if worst is not None else FIRST_CRASH_LOSS)
