@@ -5,7 +5,7 @@ import numpy as np
 from numba import njit
 
 from tracker.kernels.assign import gated_pairs
-from tracker.kernels.geometry import best_surface, cylinder_error
+from tracker.kernels.geometry import best_surface, bone_distances, cylinder_error
 from tracker.kernels.kinematics import forward_kinematics, marker_positions
 from tracker.kernels.markers import CONFIRMED, adopt_true_markers, update_markers
 from tracker.kernels.pose import refit_pose, solve_pose
@@ -18,13 +18,14 @@ def predict_frame(motion, sk, mk, obs, buf):
     """Extrapolate C_t at constant velocity (bodies not seen last frame hold their pose
     relative to the parent, and so does a body the extrapolation would carry farther out
     of its joint limits: a limb swung by one bad frame must not fly on past where a joint
-    can turn, where the next solve cannot bring it back), predict every marker, and return the squared distances of
-    observations to the markers in use, (n_obs, n_in_use), with the slots in use.
+    can turn, where the next solve cannot bring it back), predict every marker, and return
+    the squared distances of observations to the markers in use, (n_obs, n_in_use), with
+    the slots in use.
     ``motion``, ``mk`` and ``buf`` are the :class:`~tracker.tracking.records.Motion`,
     :class:`~tracker.tracking.records.MarkerState` and
     :class:`~tracker.tracking.records.Buffers`; ``sk`` the
     :class:`~tracker.body.model.KernelSkeleton`."""
-    root, quats, prev_root, prev_quats, moving, _ = motion
+    root, quats, prev_root, prev_quats, moving, _, _ = motion
     rot, start, end, pred = buf
     q = np.empty(4)
     d = np.empty(4)
@@ -73,16 +74,33 @@ def predict_frame(motion, sk, mk, obs, buf):
 
 
 @njit(cache=True)
-def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, identities, terms,
-                 truth):
+def cover_segments(dist_row, own, widths, tolerance, t, covered_at):
+    """A labeled observation of a marker on segment ``own``, at distances ``dist_row`` from
+    the bones, covers at frame t that segment and every segment whose cylinder surface it
+    lies within ``tolerance`` of (``covered_at``: the last frame each segment was covered).
+    COV asks whether the tracked markers still sit on a segment, not which of two
+    neighbours the tracker attached one to: a marker at a joint, or on a short bone beside
+    a long one, fits both, and which one holds it is a coin toss that must not decide a
+    skeleton's loss."""
+    covered_at[own] = t
+    for s in range(dist_row.shape[0]):
+        if abs(dist_row[s] - widths[s]) < tolerance:
+            covered_at[s] = t
+
+
+@njit(cache=True)
+def finish_frame(
+    t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, identities, terms, truth
+):
     """Everything after the association of frame t: solve C_t (pairs still farther than
     the gate after the solve were wrong: solve again without them), pull uncovered limbs
     into unlabeled points now and then, update the markers, and write the frame's f-hat,
-    CY, UO, COV and identities (at ``base`` + observation index). The records are those of
-    :func:`predict_frame`; ``cfg`` is the :class:`~tracker.tracking.records.KernelSettings`.
+    CY, UO, COV (:func:`cover_segments`) and identities (at ``base`` + observation index).
+    The records are those of :func:`predict_frame`; ``cfg`` is the
+    :class:`~tracker.tracking.records.KernelSettings`.
     ``truth`` = (true marker of each observation, segment of each true marker): with
     ``cfg.oracle`` the true markers not yet in use are adopted, else both are empty."""
-    root, quats, prev_root, prev_quats, moving, _ = motion
+    root, quats, prev_root, prev_quats, moving, _, _ = motion
     rot, start, end, pred = buf
     r0 = root.copy()
     q0 = quats.copy()
@@ -137,24 +155,28 @@ def finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, iden
                 pz[n] = obs[pair_obs[n]]
             refit_pose(root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end)
             motion.last_refit[0] = t
-    update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf)
+    dist = bone_distances(obs, start, end)  # the pose is final from here on
+    update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf)
     if cfg.oracle:
         adopt_true_markers(t, obs, truth[0], truth[1], sk, mk, buf)
 
     labeled = 0
+    covered_at = motion.covered_at
     for n in range(pair_mk.shape[0]):
         k = pair_mk[n]
         if mk.state[k] == CONFIRMED:
             identities[base + pair_obs[n]] = mk.ids[k]
             labeled += 1
-    covered = np.zeros(ns, dtype=np.bool_)
-    for k in range(mk.seg.shape[0]):
-        if mk.state[k] == CONFIRMED and mk.last[k] > t - cfg.memory:
-            covered[mk.seg[k]] = True
+            cover_segments(dist[pair_obs[n]], mk.seg[k], sk.widths, cfg.surface_tolerance, t,
+                           covered_at)  # fmt: skip
+    covered = 0
+    for s in range(ns):
+        if covered_at[s] > t - cfg.memory:
+            covered += 1
     terms[t, 0] = min(fhat, cfg.fhat_cap)
-    terms[t, 1] = cylinder_error(obs, start, end, sk.widths, cfg.cy_cap)
+    terms[t, 1] = cylinder_error(dist, sk.widths, cfg.cy_cap)
     terms[t, 2] = 1.0 - labeled / obs.shape[0] if obs.shape[0] else 0.0
-    terms[t, 3] = 1.0 - covered.sum() / ns
+    terms[t, 3] = 1.0 - covered / ns
     return pair_mk.shape[0]
 
 

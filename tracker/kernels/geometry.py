@@ -64,22 +64,46 @@ def closest_on_bone(z, a, b, q):
 
 
 @njit(cache=True)
-def cylinder_error(obs, start, end, widths, cap):
-    """CY of one frame (Eq. 7): sum over observations of (d - W)^2 for the nearest bone,
-    each term capped at cap^2 so that a far ghost counts as one miss, not as metres."""
+def bone_distances(obs, start, end):
+    """(n_obs, n_seg): the distance of every observation to every bone, computed once a
+    frame and read by CY, the coverage and the marker bookkeeping."""
     q = np.empty(3)
-    total = 0.0
+    out = np.empty((obs.shape[0], start.shape[0]))
     for i in range(obs.shape[0]):
+        for s in range(start.shape[0]):
+            out[i, s] = closest_on_bone(obs[i], start[s], end[s], q)
+    return out
+
+
+@njit(cache=True)
+def cylinder_error(dist, widths, cap):
+    """CY of one frame (Eq. 7) from the observations' :func:`bone_distances`: sum over
+    observations of (d - W)^2 for the nearest bone, each term capped at cap^2 so that a far
+    ghost counts as one miss, not as metres."""
+    total = 0.0
+    for i in range(dist.shape[0]):
         best_d = 1e300
         best_s = 0
-        for s in range(start.shape[0]):
-            d = closest_on_bone(obs[i], start[s], end[s], q)
-            if d < best_d:
-                best_d = d
+        for s in range(dist.shape[1]):
+            if dist[i, s] < best_d:
+                best_d = dist[i, s]
                 best_s = s
         e = best_d - widths[best_s]
         total += min(e * e, cap * cap)
     return total
+
+
+@njit(cache=True)
+def nearest_surface(dist_row, widths):
+    """:func:`best_surface` from one observation's :func:`bone_distances`."""
+    best = 1e300
+    best_s = -1
+    for s in range(dist_row.shape[0]):
+        e = abs(dist_row[s] - widths[s])
+        if e < best:
+            best = e
+            best_s = s
+    return best_s, best
 
 
 @njit(cache=True)

@@ -4,10 +4,9 @@ import numpy as np
 from numba import njit
 
 from tracker.kernels.geometry import (
-    best_surface,
     closest_on_bone,
     joint_distance,
-    point_segment_distance,
+    nearest_surface,
 )
 from tracker.kernels.kinematics import marker_positions, to_local
 
@@ -163,15 +162,17 @@ def adopt_true_markers(t, obs, obs_labels, label_segment, sk, mk, buf):
 
 
 @njit(cache=True)
-def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
+def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
     """After the solve of frame t: offsets follow the skin, a marker moves to another
     segment when that one keeps fitting it better or to the bone across its nearer joint
     when it moves with that one (Schubert et al. 2015), markers never
     confirmed are dropped, and points that lie on a cylinder surface, clear of every
     labeled point, become new (tentative) markers with public ids from ``mk.next_id``.
     ``buf`` is the frame's :class:`~tracker.tracking.records.Buffers` (its pose after the
-    solve; ``pred`` is overwritten). With ``cfg.oracle`` the segments are the true ones:
-    offsets follow the skin, and nothing else changes here (:func:`adopt_true_markers`)."""
+    solve; ``pred`` is overwritten), ``dist`` the observations' distances to the bones there
+    (:func:`~tracker.kernels.geometry.bone_distances`). With ``cfg.oracle`` the segments
+    are the true ones: offsets follow the skin, and nothing else changes here
+    (:func:`adopt_true_markers`)."""
     body, bones, widths, seg_markers = sk.body, sk.bones, sk.widths, sk.markers
     start, end, rot, pred = buf.start, buf.end, buf.rot, buf.pred
     mk_seg, mk_off, mk_state, mk_hits, mk_last = mk.seg, mk.off, mk.state, mk.hits, mk.last
@@ -221,8 +222,8 @@ def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
             mk_state[k] = CONFIRMED
         if cfg.oracle:
             continue
-        best, err = best_surface(z, start, end, widths)
-        own = abs(point_segment_distance(z, start[s], end[s]) - widths[s])
+        best, err = nearest_surface(dist[i], widths)
+        own = abs(dist[i, s] - widths[s])
         if best != s and own - err > switch_margin:
             if mk_alt[k] == best:
                 mk_alt_n[k] += 1
@@ -274,7 +275,7 @@ def update_markers(t, obs, pair_obs, pair_mk, sk, mk, cfg, buf):
                         break
         if not clear:
             continue
-        s, err = best_surface(z, start, end, widths)
+        s, err = nearest_surface(dist[i], widths)
         if err > surface_tolerance:
             continue
         # a segment takes at most one marker more than the template puts on it (counting

@@ -170,7 +170,7 @@ class _Body:
     mk: MarkerState
 
 
-def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
+def _body_from(start, t, cap, next_id, confirm_hits, n_segments) -> _Body:
     """A body in the pose of an initialization ``start`` (root, quats, segments, offsets),
     its markers seen at frame t with public ids from ``next_id``."""
     root, quats, seg0, off0 = start
@@ -184,6 +184,7 @@ def _body_from(start, t, cap, next_id, confirm_hits) -> _Body:
     motion = Motion(
         root=root.copy(), quats=quats.copy(), prev_root=root.copy(), prev_quats=quats.copy(),
         moving=np.ones(len(quats), dtype=bool), last_refit=np.array([-(10**9)], dtype=np.int64),
+        covered_at=np.full(n_segments, -(10**9), dtype=np.int64),
     )  # fmt: skip
     return _Body(motion=motion, mk=mk)
 
@@ -206,7 +207,8 @@ def _oracle_body(rec: Recording, arr: SkeletonArrays, t0: int, cap: int, cfg) ->
     rot = np.empty((arr.n_bodies, 3, 3))
     start, end = np.empty((arr.n_segments, 3)), np.empty((arr.n_segments, 3))
     forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
-    body = _body_from((root, quats, np.zeros(0, np.int64), np.zeros((0, 3))), t0, cap, 0, 1)
+    body = _body_from((root, quats, np.zeros(0, np.int64), np.zeros((0, 3))), t0, cap, 0, 1,
+                      arr.n_segments)  # fmt: skip
     mk = body.mk
     a, b = rec.offsets[t0], rec.offsets[t0 + 1]
     for z, m in zip(rec.points[a:b], truth.labels[a:b], strict=True):
@@ -271,7 +273,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     if oracle:
         body = _oracle_body(rec, arr, t0, cap, cfg)
     else:
-        body = _body_from(initialize(arr, _observations(frames, t0), cfg), t0, cap, 0, hits)
+        body = _body_from(initialize(arr, _observations(frames, t0), cfg), t0, cap, 0, hits, ns)
     restarts = []
     # points needed to start again after losing the body: half the template's markers
     n_template = int(skeleton.template.marker_counts.sum())
@@ -290,7 +292,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         loop[0] = loop[1] = 0
         guess = (body.motion.root, body.motion.quats)
         start = initialize(arr, _observations(frames, t), cfg, guess=guess)
-        body = _body_from(start, t, cap, int(body.mk.next_id[0]), hits)
+        body = _body_from(start, t, cap, int(body.mk.next_id[0]), hits, ns)
         restarts.append(t)
         t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
     return {

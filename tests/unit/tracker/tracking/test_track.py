@@ -5,6 +5,7 @@ import pytest
 
 from tracker.io.recording import Recording
 from tracker.synthetic.simulate import simulate_recording
+from tracker.tracking.settings import TrackerSettings
 from tracker.tracking.track import TERMS, track
 
 
@@ -53,6 +54,40 @@ def test_eq4_is_alpha_dot_mean_terms_and_eq3_is_mean_fhat(tiny):
     means = [eq4.components[k] for k in TERMS]
     assert eq4.loss == pytest.approx(float(np.dot(eq4.alpha, means)))
     assert eq3.loss == pytest.approx(eq4.components["fhat"])
+
+
+def test_a_frames_fhat_counts_at_most_fhat_cap(tiny):
+    free = track(tiny, tiny.truth.skeleton(), settings=TrackerSettings(fhat_cap=10.0))
+    cap = float(np.median(free.terms["fhat"]))
+    capped = track(tiny, tiny.truth.skeleton(), settings=TrackerSettings(fhat_cap=cap))
+    assert capped.terms["fhat"].max() == cap
+    np.testing.assert_array_equal(capped.terms["fhat"], np.minimum(free.terms["fhat"], cap))
+
+
+def test_the_oracle_gives_every_marker_observation_its_true_marker(tiny):
+    res = track(tiny, tiny.truth.skeleton(), oracle=True)
+    labels = tiny.truth.labels
+    marker = labels >= 0
+    assert res.reinitializations == 0
+    assert np.all(res.identities[~marker] == -1)  # ghosts stay unlabeled
+    labeled = res.identities >= 0
+    np.testing.assert_array_equal(res.identities[labeled], labels[labeled])
+    assert labeled[marker].mean() > 0.99  # all but a marker's first sighting
+    assert res.truth["labeling_accuracy"] > 0.99
+
+
+def test_the_oracle_tracks_a_wrong_skeleton_with_the_true_association(tiny):
+    wrong = tiny.truth.skeleton().template.skeleton(1.2 * tiny.truth.skeleton().parameters())
+    res = track(tiny, wrong, oracle=True)
+    labeled = res.identities >= 0
+    np.testing.assert_array_equal(res.identities[labeled], tiny.truth.labels[labeled])
+    assert res.loss > track(tiny, tiny.truth.skeleton(), oracle=True).loss
+
+
+def test_the_oracle_needs_a_recording_with_ground_truth(tiny):
+    bare = Recording.from_frames([tiny.frame(t) for t in range(5)], tiny.rate, name="bare")
+    with pytest.raises(ValueError, match="bare: the oracle needs"):
+        track(bare, tiny.truth.skeleton(), oracle=True)
 
 
 def test_frames_before_a_late_start_count_as_unlabeled_and_uncovered(tiny):
