@@ -9,7 +9,7 @@ import subprocess
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-__all__ = ["environment"]
+__all__ = ["environment", "package_versions"]
 
 PACKAGES = ("bonebench", "numpy", "scipy", "ConfigSpace", "smac", "hyperopt",
             "scikit-optimize", "scikit-learn", "numba", "dask", "distributed", "ezc3d")  # fmt: skip
@@ -26,19 +26,26 @@ def _commit() -> dict:
     return {"commit": head, "dirty": bool(dirty.strip())}
 
 
-def environment() -> dict:
+def package_versions(names) -> dict[str, str | None]:
+    """The installed version of each distribution in ``names`` (None if absent)."""
     versions = {}
-    for p in PACKAGES:
+    for p in names:
         try:
             versions[p] = version(p)
         except PackageNotFoundError:
             versions[p] = None
+    return versions
+
+
+def environment(extra=()) -> dict:
+    """Where and with what this process runs; ``extra``: packages recorded beside
+    :data:`PACKAGES` (a plugin optimizer's library, say)."""
     return {
         "host": socket.gethostname(),
         "platform": platform.platform(),
         "machine": platform.machine(),
         "cpus": os.cpu_count(),
         "python": platform.python_version(),
-        "packages": versions,
+        "packages": package_versions(dict.fromkeys([*PACKAGES, *extra])),
         **_commit(),
     }

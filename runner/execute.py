@@ -9,6 +9,9 @@ suggestion must equal the recorded one, or the run stops with a clear error (the
 left as it is).
 A larger budget than ``run.json``'s continues the run: ``run.json`` is rewritten with the
 new budget (the analysis reads it there), the earlier one kept under ``continued``.
+A new run records the benchmark's signature in ``run.json`` (:mod:`runner.signature`);
+before a run resumes or continues, :mod:`runner.resume` checks that its objective is still
+the one of its trace (the signature, the last evaluation) and compares package versions.
 
 Faults: an evaluation that raises (or returns a non-finite loss) is recorded with status
 ``crashed`` and told to the optimizer as the worst loss of the run so far (``1.0`` before
@@ -24,14 +27,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 import traceback
 from pathlib import Path
 
+from runner import resume
 from runner.environment import environment
+from runner.jsonfile import write_json
 from runner.objective import objective_identity, recordings_folder
+from runner.signature import run_signature
 from runner.study import RunSpec, StudyError
 from runner.trace import TraceWriter, read_trace, repair_torn_tail
 
@@ -76,12 +81,6 @@ def make_benchmark(spec: RunSpec, root: Path):
     )  # fmt: skip
 
 
-def _write_json(path: Path, obj: dict) -> None:
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(obj, indent=1, sort_keys=True, default=str) + "\n")
-    os.replace(tmp, path)
-
-
 def _components(info: dict) -> dict:
     """Mean loss components of an evaluation (over its instances, if several)."""
     per = list(info["instances"].values()) if "instances" in info else [info]
@@ -118,27 +117,48 @@ def _now() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%S%z")
 
 
-def _check_run_json(root: Path, spec: RunSpec, bench) -> None:
-    """Write ``run.json`` for a new run; for a run continued to another budget, rewrite its
-    spec's budget (the analysis reads the budget there) and add the earlier one to
-    ``continued``, keeping everything else as first recorded (the benchmark's meta with
-    the objective's identity, :mod:`runner.objective`, among it)."""
+def _check_run_json(root: Path, spec: RunSpec, bench, records: list[dict], session) -> None:
+    """Write ``run.json`` for a new run, with the benchmark's signature. A run that has one
+    is resumed only if :mod:`runner.resume`'s checks pass (else :class:`ResumeError`); a run
+    continued to another budget gets that budget in its spec (the analysis reads it there)
+    and the earlier one under ``continued``; other package versions than recorded go under
+    ``resumed`` with a warning. Everything else stays as first recorded (the benchmark's
+    meta with the objective's identity, :mod:`runner.objective`, among it)."""
     folder = root / spec.path
     conflict = run_conflict(folder, spec)
     if conflict:
         raise StudyError(conflict)
     path = folder / "run.json"
+    identity = objective_identity(spec, root)
+    signature = run_signature(spec, root, bench, identity, session)
+    packages = resume.result_packages(spec.optimizer)
+    now = environment(extra=packages)
     if not path.exists():
-        _write_json(path, {
-            "format": 1, "spec": spec.as_dict(), "environment": environment(), "created": _now(),
-            "benchmark": {**bench.meta, "identity": objective_identity(spec, root)},
+        write_json(path, {
+            "format": 1, "spec": spec.as_dict(), "environment": now, "created": _now(),
+            "benchmark": {**bench.meta, "identity": identity, "signature": signature},
         })  # fmt: skip
         return
     meta = json.loads(path.read_text())
+    changes = resume.package_changes(meta["environment"], now, packages)
+    try:
+        resume.check_signature(folder, meta["benchmark"].get("signature"), signature)
+        resume.check_last_evaluation(folder, bench, spec, records)
+    except resume.ResumeError as exc:
+        if not changes:
+            raise
+        raise resume.ResumeError(f"{exc}. Since it started these changed, perhaps why: "
+                                 + resume.listed(changes)) from None  # fmt: skip
+    before = json.dumps(meta, sort_keys=True)
+    meta["benchmark"].setdefault("signature", signature)  # made before signatures: now
+    if changes:
+        print(resume.packages_warning(changes, 1), file=sys.stderr, flush=True)
+        meta.setdefault("resumed", []).append({"at": _now(), "packages": changes})
     if meta["spec"]["budget"] != spec.budget:
         meta.setdefault("continued", []).append({"budget": meta["spec"]["budget"], "until": _now()})
         meta["spec"]["budget"] = spec.budget
-        _write_json(path, meta)
+    if json.dumps(meta, sort_keys=True) != before:
+        write_json(path, meta)
 
 
 def _replay(opt, records, folder):
@@ -154,8 +174,10 @@ def _replay(opt, records, folder):
         opt.tell(trial, rec["told_loss"], rec.get("info") or {})
 
 
-def execute_run(spec: RunSpec, root: str | Path) -> dict:
-    """Run (or resume, or skip if finished) one run; returns its ``result.json`` content."""
+def execute_run(spec: RunSpec, root: str | Path, session: str | None = None) -> dict:
+    """Run (or resume, or skip if finished) one run; returns its ``result.json`` content.
+    ``session``: the study invocation's, under which a set's runs share one computation of
+    the benchmark's signature (None: this run computes its own)."""
     from optimizers.registry import get_optimizer
 
     root = Path(root)
@@ -164,12 +186,12 @@ def execute_run(spec: RunSpec, root: str | Path) -> dict:
     trace_path = folder / "trace.jsonl"
     started = time.perf_counter()
     bench = make_benchmark(spec, root)
-    _check_run_json(root, spec, bench)
     repair_torn_tail(trace_path)
     records = read_trace(trace_path)
     spent = sum(r["cost"] for r in records)
     result = {"status": "running", "replayed": len(records)}
     try:
+        _check_run_json(root, spec, bench, records, session)
         try:
             opt = get_optimizer(spec.optimizer)(
                 bench.configuration_space(spec.seed), bench.instances, seed=spec.seed,
@@ -193,7 +215,7 @@ def execute_run(spec: RunSpec, root: str | Path) -> dict:
                 if tell_exc is not None:
                     raise OptimizerCrash(tell_exc) from tell_exc
         result["status"] = "finished"
-    except ReplayError as exc:
+    except (ReplayError, resume.ResumeError) as exc:
         result.update(status="failed", error=str(exc))
     except OptimizerCrash as crash:
         exc = crash.__cause__ or crash.args[0]
@@ -203,7 +225,7 @@ def execute_run(spec: RunSpec, root: str | Path) -> dict:
         result.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     result.update(_summary(records, spec))
     result["wall_time"] = time.perf_counter() - started
-    _write_json(folder / "result.json", result)
+    write_json(folder / "result.json", result)
     return result
 
 
@@ -266,11 +288,11 @@ def _summary(records, spec) -> dict:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 2:
-        print("usage: python -m runner RESULTS_ROOT SPEC_JSON", file=sys.stderr)
+    if len(argv) not in (2, 3):
+        print("usage: python -m runner RESULTS_ROOT SPEC_JSON [SESSION]", file=sys.stderr)
         return 2
     spec = RunSpec.from_dict(json.loads(argv[1]))
-    result = execute_run(spec, argv[0])
+    result = execute_run(spec, argv[0], session=argv[2] if len(argv) == 3 else None)
     return 0 if result["status"] == "finished" else 1
 
 

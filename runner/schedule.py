@@ -3,9 +3,11 @@
 :mod:`runner.execute`); on a cluster the results folder must be on a file system the
 workers share, as on SLURM or PBS clusters (dask-jobqueue).
 
-Finished runs are skipped; unfinished ones resume from their trace. A progress bar counts
-runs done and budget spent (read from the traces as they grow); a line per finished run
-says how it went.
+Finished runs are skipped; unfinished ones resume from their trace (after the checks of
+:mod:`runner.resume`; other package versions than a run started with are one warning per
+invocation). A progress bar counts runs done and budget spent (read from the traces as
+they grow); a line per finished run says how it went. One invocation is one session: a
+set's runs compute the benchmark's signature once between them (:mod:`runner.signature`).
 """
 
 from __future__ import annotations
@@ -16,10 +18,13 @@ import subprocess
 import sys
 import threading
 import time
+import uuid
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from runner import resume
+from runner.environment import package_versions
 from runner.execute import make_benchmark, run_conflict
 from runner.objective import recordings_folder
 from runner.study import RunSpec, Study
@@ -75,9 +80,10 @@ class StudySummary:
         )
 
 
-def run_in_child(root: str, spec_dict: dict) -> dict:
-    """Run one spec in a fresh interpreter (what a pool thread or a Dask task does);
-    returns its ``result.json``, or a failure if the child died without writing one."""
+def run_in_child(root: str, spec_dict: dict, session: str | None = None) -> dict:
+    """Run one spec in a fresh interpreter (what a pool thread or a Dask task does), in
+    the invocation's ``session``; returns its ``result.json``, or a failure if the child
+    died without writing one."""
     spec = RunSpec.from_dict(spec_dict)
     folder = Path(root) / spec.path
     folder.mkdir(parents=True, exist_ok=True)
@@ -86,7 +92,8 @@ def run_in_child(root: str, spec_dict: dict) -> dict:
     before = _read_result(folder)
     with open(folder / "log.txt", "ab") as log:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "runner", str(root), json.dumps(spec_dict)],
+            [sys.executable, "-m", "runner", str(root), json.dumps(spec_dict),
+             *([session] if session else [])],
             stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(PROJECT_ROOT),
         )  # fmt: skip
         with _LOCK:
@@ -233,8 +240,11 @@ def run_study(
         make_benchmark(todo[0], root)  # fail early, in this process, on a broken set-up
     todo.sort(key=lambda s: -s.budget)  # long runs first: no core idles at the end
     bar = _Progress(root, todo, progress)
+    for line in _package_warnings(root, todo):
+        bar.write(line)
+    session = uuid.uuid4().hex
     try:
-        for spec, result in _dispatch(todo, root, scheduler, workers):
+        for spec, result in _dispatch(todo, root, scheduler, workers, session):
             if result["status"] == "finished":
                 summary.finished.append(str(spec.path))
             else:
@@ -251,7 +261,25 @@ def run_study(
     return summary
 
 
-def _dispatch(todo, root, scheduler, workers):
+def _package_warnings(root: Path, todo: list[RunSpec]) -> list[str]:
+    """One warning per distinct change of package versions among the runs that resume
+    (each run's log says it too, and its ``run.json`` records it)."""
+    runs: dict[str, int] = {}
+    for spec in todo:
+        try:
+            recorded = json.loads((root / spec.path / "run.json").read_text())["environment"]
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            continue
+        packages = resume.result_packages(spec.optimizer)
+        now = {"packages": package_versions(packages)}
+        changes = resume.package_changes(recorded, now, packages)
+        if changes:
+            key = json.dumps(changes, sort_keys=True)
+            runs[key] = runs.get(key, 0) + 1
+    return [resume.packages_warning(json.loads(k), n) for k, n in runs.items()]
+
+
+def _dispatch(todo, root, scheduler, workers, session):
     """Yield (spec, result) as runs finish, on a thread pool of child processes or Dask."""
     if not todo:
         return
@@ -259,7 +287,8 @@ def _dispatch(todo, root, scheduler, workers):
         n = workers or os.cpu_count() or 1
         pool = ThreadPoolExecutor(max_workers=n)
         try:
-            futures = {pool.submit(run_in_child, str(root), s.as_dict()): s for s in todo}
+            futures = {pool.submit(run_in_child, str(root), s.as_dict(), session): s
+                       for s in todo}  # fmt: skip
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()
         except BaseException:  # Ctrl-C, or the caller stopped early: start nothing more
@@ -275,7 +304,7 @@ def _dispatch(todo, root, scheduler, workers):
         futures = {}
         for s in todo:
             key = f"bonebench-{s.study}-{s.set_name}-{s.optimizer}-{s.seed_index}"
-            futures[client.submit(run_in_child, str(root), s.as_dict(), key=key,
+            futures[client.submit(run_in_child, str(root), s.as_dict(), session, key=key,
                                   pure=False)] = s  # fmt: skip
         for fut in dask_completed(futures):
             spec = futures[fut]

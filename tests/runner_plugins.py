@@ -1,10 +1,11 @@
 """Plugins the runner tests load by 'module:Class' path in a child process: benchmarks
-whose evaluations crash (in part of the space, or always), and optimizers that crash or
-are not deterministic."""
+whose evaluations crash (in part of the space, or always) or whose function changes with
+an environment variable, and optimizers that crash or are not deterministic."""
 
+import os
 import random
 
-from benchmarks import Branin
+from benchmarks import Branin, Evaluation
 from benchmarks.skeleton import SkeletonBenchmark
 from optimizers.random_search import RandomSearch
 
@@ -18,6 +19,21 @@ class CrashingBranin(Branin):
         if values["x1"] > 5.0:
             raise RuntimeError(f"simulated tracker failure at x1={values['x1']:.3f}")
         return super()._evaluate(values, instance, seed)
+
+
+class DriftingBranin(Branin):
+    """Branin plus ``BONEBENCH_TEST_DRIFT`` (a number; 0 when unset): a benchmark whose
+    function changes between two runs of a study, as edited code would change it. With
+    ``BONEBENCH_TEST_DRIFT_AT`` set to a value of x1, only there."""
+
+    name = "drifting-branin"
+
+    def _evaluate(self, values, instance, seed):
+        ev = super()._evaluate(values, instance, seed)
+        at = os.environ.get("BONEBENCH_TEST_DRIFT_AT")
+        if at is not None and values["x1"] != float(at):
+            return ev
+        return Evaluation(ev.loss + float(os.environ.get("BONEBENCH_TEST_DRIFT", "0")), ev.cost)
 
 
 class CrashingSkeleton(SkeletonBenchmark):

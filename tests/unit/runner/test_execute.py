@@ -42,3 +42,14 @@ def test_a_crashed_evaluation_costs_the_frames_it_would_have_tracked(tmp_path):
     recordings = make_benchmark(spec, tmp_path).recordings
     assert crash["status"] == "crashed"
     assert crash["cost"] == sum(r.n_frames - 100 for r in recordings)
+
+
+def test_a_new_run_records_its_benchmarks_signature_in_run_json(continued):
+    import json
+
+    from benchmarks import Branin
+    from benchmarks.signature import signature
+
+    root, spec, _ = continued
+    run = json.loads((root / spec.path / "run.json").read_text())
+    assert run["benchmark"]["signature"] == signature(Branin())
