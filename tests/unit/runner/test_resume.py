@@ -30,6 +30,15 @@ def _interrupted(root, kept=5):
     return spec
 
 
+def _recorded_with(root, spec, package, version):
+    """Edit ``run.json`` as if the run had started with ``version`` of ``package``."""
+    path = root / spec.path / "run.json"
+    meta = json.loads(path.read_text())
+    meta["environment"]["packages"][package] = version
+    path.write_text(json.dumps(meta))
+    return path
+
+
 def test_resuming_a_run_whose_benchmark_changed_is_refused_and_its_trace_kept(
     tmp_path, monkeypatch
 ):
@@ -78,10 +87,7 @@ def test_a_resumed_run_whose_objective_is_unchanged_goes_on(tmp_path):
 
 def test_other_package_versions_are_a_warning_recorded_in_run_json(tmp_path, capsys):
     spec = _interrupted(tmp_path)
-    path = tmp_path / spec.path / "run.json"
-    meta = json.loads(path.read_text())
-    meta["environment"]["packages"]["numpy"] = "1.0.0"
-    path.write_text(json.dumps(meta))
+    path = _recorded_with(tmp_path, spec, "numpy", "1.0.0")
     assert execute_run(spec, tmp_path)["status"] == "finished"
     assert f"numpy 1.0.0 -> {version('numpy')}" in capsys.readouterr().err
     (resumed,) = json.loads(path.read_text())["resumed"]
@@ -106,10 +112,7 @@ def test_the_packages_compared_are_numpy_scipy_numba_and_the_optimizers_library(
 
 def test_a_refused_resume_names_the_package_versions_that_changed(tmp_path, monkeypatch):
     spec = _interrupted(tmp_path)
-    path = tmp_path / spec.path / "run.json"
-    meta = json.loads(path.read_text())
-    meta["environment"]["packages"]["numba"] = "0.1.0"
-    path.write_text(json.dumps(meta))
+    _recorded_with(tmp_path, spec, "numba", "0.1.0")
     monkeypatch.setenv("BONEBENCH_TEST_DRIFT", "0.5")
     result = execute_run(spec, tmp_path)
     assert result["status"] == "failed" and "signature changed" in result["error"]
