@@ -10,7 +10,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.study import RunSpec
+from runner.study import RunSpec, StudyError
 from runner.trace import read_trace
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "Run",
     "RunSet",
     "best_run",
+    "check_signatures",
     "incumbent_changes",
     "load_runs",
     "main_sets",
@@ -100,8 +101,27 @@ class RunSet:
         return self.runs[0].spec
 
 
+def check_signatures(name: str, runs: list[Run]) -> None:
+    """Refuse a set whose runs were made with different benchmark signatures (the objective
+    changed between them: they cannot share a curve or a table); runs made before
+    signatures were recorded have none and are not compared."""
+    from benchmarks.signature import signature_changes
+
+    signed = [r for r in runs if r.benchmark.get("signature") is not None]
+    for r in signed[1:]:
+        changes = signature_changes(signed[0].benchmark["signature"], r.benchmark["signature"])
+        if changes:
+            raise StudyError(
+                f"set {name}: {signed[0].folder} and {r.folder} were made with different "
+                f"benchmark signatures ({'; '.join(changes[:3])}): the objective changed "
+                "between them, so they cannot share a table; run the set again in a new "
+                "study, or move the runs of the other objective away"
+            )
+
+
 def run_sets(root: str | Path) -> dict[str, RunSet]:
-    """The runs with a trace under ``root``, by set name (sorted)."""
+    """The runs with a trace under ``root``, by set name (sorted); a set's runs must agree
+    in their benchmark signature (:func:`check_signatures`)."""
     root = Path(root)
     runs = [r for r in load_runs(root) if r.records]
     if not runs:
@@ -109,6 +129,8 @@ def run_sets(root: str | Path) -> dict[str, RunSet]:
     by_set: dict[str, list[Run]] = defaultdict(list)
     for r in runs:
         by_set[r.spec.set_name].append(r)
+    for name, members in by_set.items():
+        check_signatures(name, members)
     return {
         name: RunSet(name, members, tuple(members[0].benchmark.get("instances", ())))
         for name, members in sorted(by_set.items())
