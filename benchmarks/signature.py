@@ -4,8 +4,10 @@ same function; a changed tracker, recording or library shows up as a changed los
 when nobody bumped the hand-kept ``version``.
 
 The configurations are drawn from the benchmark's space with a fixed seed, independent of
-any study's seeds: uniform points of the space's unit cube (numpy's PCG64), mapped through
-ConfigSpace onto the parameters. Each is evaluated once per instance.
+any study's seeds: uniform points of the space's unit cube (numpy's PCG64, whose stream
+numpy keeps stable), mapped through ConfigSpace onto the parameters; they are stored with
+the losses, so a space that maps them elsewhere shows as changed configurations. Each is
+evaluated once per instance.
 """
 
 from __future__ import annotations
@@ -13,7 +15,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from ConfigSpace import Configuration
+from ConfigSpace import (
+    CategoricalHyperparameter,
+    Configuration,
+    Constant,
+    OrdinalHyperparameter,
+)
 
 __all__ = ["CONFIGURATIONS", "SEED", "signature", "signature_changes", "signature_configurations"]
 
@@ -22,10 +29,23 @@ SEED = 20160516  # fixed: the signature must not depend on a study's seeds
 
 
 def signature_configurations(bench, n: int = CONFIGURATIONS) -> list[dict]:
-    """``n`` configurations of ``bench``'s space, the same on every call."""
+    """``n`` configurations of ``bench``'s space, the same on every call: points of the unit
+    cube (a choice's coordinate picks its index), or, for a space with conditions or
+    forbidden clauses, ConfigSpace's own sampler seeded with :data:`SEED`."""
     space = bench.configuration_space()
+    if space.conditions or space.forbidden_clauses:
+        space.seed(SEED)
+        return [_plain(c) for c in space.sample_configuration(n)]
     cube = np.random.Generator(np.random.PCG64(SEED)).random((n, len(space)))
-    return [dict(Configuration(space, vector=u)) for u in cube]
+    for j, hp in enumerate(space.values()):
+        if isinstance(hp, CategoricalHyperparameter | OrdinalHyperparameter | Constant):
+            cube[:, j] = np.floor(cube[:, j] * hp.size)
+    return [_plain(Configuration(space, vector=u)) for u in cube]
+
+
+def _plain(config) -> dict:
+    """A configuration as JSON keeps it: Python numbers and strings, not numpy's."""
+    return {k: v.item() if isinstance(v, np.generic) else v for k, v in dict(config).items()}
 
 
 def signature(bench) -> dict:

@@ -2,7 +2,9 @@
 
 import math
 
-from benchmarks import Branin, ShiftedQuadratic, SkeletonBenchmark
+from ConfigSpace import Categorical, ConfigurationSpace, Float
+
+from benchmarks import Benchmark, Branin, Evaluation, ShiftedQuadratic, SkeletonBenchmark
 from benchmarks.signature import (
     CONFIGURATIONS,
     signature,
@@ -18,6 +20,25 @@ def test_the_configurations_are_the_same_on_every_call_and_inside_the_space():
     assert signature_configurations(SkeletonBenchmark("tiny", profile="small")) == first
     for config in first:
         bench.check_configuration(config)  # raises if outside the box
+
+
+class _Choice(Benchmark):
+    """A benchmark with a choice among its parameters."""
+
+    def _space(self):
+        return ConfigurationSpace(space=[Categorical("kind", ["a", "b", "c"]), Float("x", (0, 1))])
+
+    def _evaluate(self, values, instance, seed):
+        return Evaluation(values["x"] + "abc".index(values["kind"]), 1.0)
+
+
+def test_a_space_with_a_choice_gets_configurations_of_plain_values_inside_it():
+    bench = _Choice()
+    configs = signature_configurations(bench)
+    assert {type(c["kind"]) for c in configs} == {str}
+    assert {c["kind"] for c in configs} <= {"a", "b", "c"} and len(configs) == CONFIGURATIONS
+    for config in configs:
+        bench.check_configuration(config)
 
 
 def test_an_analytic_signature_is_its_loss_at_each_configuration():
