@@ -74,17 +74,17 @@ def predict_frame(motion, sk, mk, obs, buf):
 
 
 @njit(cache=True)
-def cover_segments(dist_row, own, widths, tolerance, t, covered_at):
-    """A labeled observation of a marker on segment ``own``, at distances ``dist_row`` from
-    the bones, covers at frame t that segment and every segment whose cylinder surface it
-    lies within ``tolerance`` of (``covered_at``: the last frame each segment was covered).
+def cover_segments(side_row, own, tolerance, t, covered_at):
+    """A labeled observation of a marker on segment ``own``, at distances ``side_row`` from
+    the cylinders' sides, covers at frame t that segment and every segment whose cylinder
+    side it lies within ``tolerance`` of (``covered_at``: the last frame each segment was covered).
     COV asks whether the tracked markers still sit on a segment, not which of two
     neighbours the tracker attached one to: a marker at a joint, or on a short bone beside
     a long one, fits both, and which one holds it is a coin toss that must not decide a
     skeleton's loss."""
     covered_at[own] = t
-    for s in range(dist_row.shape[0]):
-        if abs(dist_row[s] - widths[s]) < tolerance:
+    for s in range(side_row.shape[0]):
+        if side_row[s] < tolerance:
             covered_at[s] = t
 
 
@@ -155,8 +155,8 @@ def finish_frame(
                 pz[n] = obs[pair_obs[n]]
             refit_pose(root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end)
             motion.last_refit[0] = t
-    dist = bone_distances(obs, start, end)  # the pose is final from here on
-    update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf)
+    dist, side = bone_distances(obs, start, end, sk.widths)  # the pose is final from here on
+    update_markers(t, obs, side, pair_obs, pair_mk, sk, mk, cfg, buf)
     if cfg.oracle:
         adopt_true_markers(t, obs, truth[0], truth[1], sk, mk, buf)
 
@@ -167,8 +167,7 @@ def finish_frame(
         if mk.state[k] == CONFIRMED:
             identities[base + pair_obs[n]] = mk.ids[k]
             labeled += 1
-            cover_segments(dist[pair_obs[n]], mk.seg[k], sk.widths, cfg.surface_tolerance, t,
-                           covered_at)  # fmt: skip
+            cover_segments(side[pair_obs[n]], mk.seg[k], cfg.surface_tolerance, t, covered_at)
     covered = 0
     for s in range(ns):
         if covered_at[s] > t - cfg.memory:

@@ -15,7 +15,7 @@ import numpy as np
 from tracker.body.kinematics import identity_quaternions
 from tracker.body.model import SkeletonArrays
 from tracker.kernels.cloud import fit_cloud
-from tracker.kernels.geometry import best_surface
+from tracker.kernels.geometry import nearest_side, side_distance
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import on_skin
 from tracker.tracking.records import CloudFit
@@ -128,7 +128,8 @@ def _attach(arr, obs, root, quats, settings, rot, start, end):
     for z in obs:
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
             continue  # a duplicate or a reflection right next to a marker
-        s, err = best_surface(z, start, end, arr.widths)
+        s = nearest_side(z, start, end, arr.widths)  # on a limb's side, not a joint's cap
+        err = side_distance(z, start[s], end[s], arr.widths[s])
         if err > settings.attach_tolerance * settings.surface_tolerance:
             continue
         seg.append(s)

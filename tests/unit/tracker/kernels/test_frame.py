@@ -80,11 +80,11 @@ def test_a_segment_is_covered_by_a_labeled_marker_on_its_surface_whichever_holds
     z = 0.5 * (start[s] + end[s]) + arr.widths[s] * side / np.linalg.norm(side)
     covered_at = np.full(arr.n_segments, -1)
     holder = 0  # the marker is attached to another segment
-    cover_segments(bone_distances(z[None], start, end)[0], holder, arr.widths, 0.01, 7,
+    cover_segments(bone_distances(z[None], start, end, arr.widths)[1][0], holder, 0.01, 7,
                    covered_at)  # fmt: skip
     assert covered_at[s] == 7 and covered_at[holder] == 7
     far = z + 0.5 * side / np.linalg.norm(side)
     covered_at[:] = -1
-    cover_segments(bone_distances(far[None], start, end)[0], holder, arr.widths, 0.01, 7,
+    cover_segments(bone_distances(far[None], start, end, arr.widths)[1][0], holder, 0.01, 7,
                    covered_at)  # fmt: skip
     assert covered_at[s] == -1 and covered_at[holder] == 7
