@@ -71,9 +71,7 @@ def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
     every observation to the best-fitting cylinder surface, with joint limits and a weak
     pull of every joint towards rest. ``fit`` is a :class:`~tracker.tracking.records.CloudFit`;
     its ``joint_damping`` (added for all but the root's six degrees of freedom) can hold the
-    joints still for a rigid fit. It stops early once no step component exceeds
-    ``fit.tolerance`` (m or rad): a converged fit gains nothing from more iterations. Updates
-    root and quats in place; returns the robust cost."""
+    joints still for a rigid fit. Updates root and quats in place; returns the robust cost."""
     parent, body, bones, body_parent, anc = sk.parent, sk.body, sk.bones, sk.body_parent, sk.anc
     limits, limit_weight, prior_weight = sk.limits, fit.limit_weight, fit.prior_weight
     n_iter, damping, joint_damping, scale = fit.n_iter, fit.damping, fit.joint_damping, fit.scale
@@ -118,11 +116,4 @@ def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
         apply_increment(
             root, quats, rot, body_parent, dx, min(1.0, fit.max_step / max(step, 1e-12))
         )
-        if step < fit.tolerance:  # converged: the cost at this pose, and done
-            forward_kinematics(root, quats, parent, body, bones, rot, start, end)
-            h[:, :] = 0.0
-            g[:] = 0.0
-            return cloud_normal_equations(
-                obs, use, root, start, end, rot, sk, scale, 1.0, h, g, False
-            )
     return cost

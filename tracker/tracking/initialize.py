@@ -27,10 +27,11 @@ def _yaw(angle: float) -> np.ndarray:
     return np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
 
 
-def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None):
+def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None, search=True):
     """Pose (root, quaternions) fitted to ``obs`` and the markers attached: segment
     indices (K,) and offsets (K, 3) in each segment's frame. ``guess`` (root, quaternions)
-    is a further starting pose: the one tracked so far, when the tracker starts again.
+    is a further starting pose: the one tracked so far, when the tracker starts again;
+    without ``search`` only it is fitted (:func:`fits`).
     ``settings`` is a :class:`~tracker.tracking.settings.TrackerSettings`."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
@@ -39,11 +40,11 @@ def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None):
     if len(obs) == 0:
         empty = np.zeros(0, dtype=np.int64), np.zeros((0, 3))
         return np.zeros(3), identity_quaternions(nb), *empty
-    _, root, quats = fits(arr, obs, settings, guess)[0]
+    _, root, quats = fits(arr, obs, settings, guess, search)[0]
     return root, quats, *_attach(arr, obs, root, quats, settings, rot, start, end)
 
 
-def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tuple]:
+def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None, search=True) -> list[tuple]:
     """Fits of the skeleton into the (non-empty) cloud ``obs`` as (cost, root, quaternions),
     lowest robust cylinder cost first.
 
@@ -57,7 +58,9 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     found the true pose, cost 0.00034 -> 0.00007, root 7.8 -> 0.5 cm off; without the
     halving rule, real files lost track more often). ``guess`` is fitted as well: a body in
     an unusual pose (lying, upside down) is not found from upright headings, and a held
-    trunk is often right while a limb is lost."""
+    trunk is often right while a limb is lost. Without ``search`` (a body partly lost, not
+    lost: it is still where it was) the headings are skipped and only ``guess``, turned by
+    half and moved down and up, competes: about half the work of a full search."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
@@ -74,7 +77,7 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         how = CloudFit(
             limit_weight=cfg.limit_weight, prior_weight=cfg.prior_weight, n_iter=iterations,
             damping=cfg.start_damping, joint_damping=joint_damping, scale=scale,
-            max_step=cfg.start_max_step, tolerance=cfg.start_tolerance,
+            max_step=cfg.start_max_step,
         )  # fmt: skip
         return fit_cloud(r, q, sk, obs, how, rot, start, end)
 
@@ -90,9 +93,16 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         fit(r, q, cfg.fine_iterations, 0.0, cfg.coarse_scale * robust)
         return fit(r, q, cfg.fine_iterations, 0.0, robust), r, q
 
-    n = cfg.n_headings
-    rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
-    out = sorted((free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]), key=lambda c: c[0])
+    out = []
+    if search or guess is None:
+        n = cfg.n_headings
+        rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
+        out += [free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]]
+    if guess is not None:
+        r, q = guess[0].copy(), guess[1].copy()
+        fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)
+        out.append(free_fit(r, q))
+    out.sort(key=lambda c: c[0])
     turned = _heading(out[0][2][0]) + np.pi
     if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
         out.append(free_fit(*rigid_fit(turned)[1:]))
@@ -103,10 +113,6 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         moved = free_fit(r, q)
         if moved[0] < cfg.shift_gain * best[0]:
             out.append(moved)
-    if guess is not None:
-        r, q = guess[0].copy(), guess[1].copy()
-        fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)
-        out.append(free_fit(r, q))
     return sorted(out, key=lambda c: c[0])
 
 

@@ -54,10 +54,9 @@ PoseSolve = namedtuple(
     "damping_down damping_up",
 )
 
-# One start-frame fit into the cloud (tracker.kernels.cloud.fit_cloud); it stops early once
-# no step component exceeds ``tolerance`` (m or rad).
+# One start-frame fit into the cloud (tracker.kernels.cloud.fit_cloud).
 CloudFit = namedtuple(
-    "CloudFit", "limit_weight prior_weight n_iter damping joint_damping scale max_step tolerance"
+    "CloudFit", "limit_weight prior_weight n_iter damping joint_damping scale max_step"
 )
 
 # What the per-frame kernels read of TrackerSettings (see tracker.tracking.settings), with

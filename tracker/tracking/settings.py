@@ -87,7 +87,6 @@ class TrackerSettings:
     rigid_damping: float = 1e6  # added to the joints' damping: holds them at rest
     prior_weight: float = 1e-3  # pull of every joint towards rest, per rad^2
     start_max_step: float = 0.3  # largest step component of a start fit (m or rad)
-    start_tolerance: float = 1e-4  # m or rad: a start fit whose steps all fall below stops
     shift: float = 0.08  # m: the best fit is tried this much lower and higher too,
     shift_gain: float = 0.5  # and kept when that at least halves its cost
     attach_tolerance: float = 1.5  # times surface_tolerance: how far a start point may be
@@ -184,7 +183,6 @@ RANGES: dict[str, Range] = {
     "rigid_damping": _NON_NEGATIVE,
     "prior_weight": _NON_NEGATIVE,
     "start_max_step": _POSITIVE,
-    "start_tolerance": _NON_NEGATIVE,  # 0: always every iteration
     "shift": _NON_NEGATIVE,
     "shift_gain": Range(0.0, 1.0, lo_open=True),
     "attach_tolerance": _POSITIVE,

@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from experiments.landscape import CUT_POINTS, N_CUTS, RADII, _summary, landscape_points
+from experiments.landscape import (
+    CUT_POINTS,
+    N_CUTS,
+    RADII,
+    _summary,
+    landscape_points,
+    summarize,
+)
 
 
 def test_points_are_the_truth_then_each_radius_then_the_cuts():
@@ -45,3 +52,16 @@ def test_a_loss_falling_away_from_the_truth_is_reported_as_such():
     assert all(v == 0.0 for v in out["worse_share"].values())
     assert out["cut_kendall_min"] == pytest.approx(-1.0)
     assert out["best"]["radius"] == max(p.radius for p in points)
+
+
+def test_the_figures_are_recomputed_for_another_alpha_from_the_stored_terms():
+    points = landscape_points(np.ones(6), np.ones(6), n_dirs=5, seed=0)
+    joint = np.array([p.radius for p in points]) * 10.0
+    # two terms: the first rises away from the truth, the second falls
+    terms = np.stack([0.01 + joint, 1.0 - joint], axis=1)[:, None, :]  # one recording
+    terms = np.concatenate([terms, np.zeros((len(points), 1, 2))], axis=2)
+    rising = summarize(points, ["r"], joint, terms, alpha=(1.0, 0.0, 0.0, 0.0))
+    falling = summarize(points, ["r"], joint, terms, alpha=(0.0, 1.0, 0.0, 0.0))
+    assert rising["cut_kendall_min"] == pytest.approx(1.0)
+    assert falling["cut_kendall_min"] == pytest.approx(-1.0)
+    assert rising["recordings"]["r"]["worse_share"] == rising["worse_share"]

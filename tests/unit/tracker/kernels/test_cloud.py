@@ -7,11 +7,11 @@ from tracker.kernels.cloud import fit_cloud
 from tracker.tracking.records import CloudFit
 
 
-def _fit(arr, obs, n_iter, tolerance):
+def _fit(arr, obs, n_iter):
     root, quats = np.zeros(3), np.tile([1.0, 0.0, 0.0, 0.0], (arr.n_bodies, 1))
     root[:] = np.median(obs, axis=0)
     how = CloudFit(limit_weight=10.0, prior_weight=1e-3, n_iter=n_iter, damping=1e-6,
-                   joint_damping=0.0, scale=0.03, max_step=0.3, tolerance=tolerance)  # fmt: skip
+                   joint_damping=0.0, scale=0.03, max_step=0.3)  # fmt: skip
     rot, start, end = fk(arr, root, quats)
     cost = fit_cloud(root, quats, arr.for_kernels(), obs, how, rot, start, end)
     return cost, root, quats
@@ -30,16 +30,6 @@ def _cloud(seed=0):
 
 def test_a_start_fit_lowers_the_cloud_cost():
     arr, obs = _cloud()
-    before, _, _ = _fit(arr, obs, 0, 0.0)
-    after, _, _ = _fit(arr, obs, 20, 0.0)
+    before, _, _ = _fit(arr, obs, 0)
+    after, _, _ = _fit(arr, obs, 20)
     assert after < 0.5 * before
-
-
-def test_a_start_fit_stops_once_no_step_exceeds_its_tolerance():
-    arr, obs = _cloud()
-    one = _fit(arr, obs, 1, 0.0)
-    stopped = _fit(arr, obs, 25, np.inf)  # every step is below an infinite tolerance
-    assert stopped[0] == one[0]
-    np.testing.assert_array_equal(stopped[2], one[2])
-    full = _fit(arr, obs, 25, 0.0)
-    assert not np.array_equal(full[2], one[2])
