@@ -14,11 +14,13 @@ from tracker.kernels.solve import joint_violation
 
 
 @njit(cache=True)
-def predict_frame(motion, sk, mk, obs, buf):
+def predict_frame(motion, sk, mk, obs, buf, reach):
     """Extrapolate C_t at constant velocity (bodies not seen last frame hold their pose
-    relative to the parent, and so does a body the extrapolation would carry farther out
-    of its joint limits: a limb swung by one bad frame must not fly on past where a joint
-    can turn, where the next solve cannot bring it back), predict every marker, and return
+    relative to the parent, and so does a body the extrapolation would carry farther than
+    ``reach`` rad out of its joint limits, and farther than it is: a limb swung by one bad
+    frame must not fly on past where a joint can turn and the next solve, whose steps turn
+    a body at most ``reach``, can bring it back; a knee straightening at its limit still
+    moves on), predict every marker, and return
     the squared distances of observations to the markers in use, (n_obs, n_in_use), with
     the slots in use.
     ``motion``, ``mk`` and ``buf`` are the :class:`~tracker.tracking.records.Motion`,
@@ -49,7 +51,7 @@ def predict_frame(motion, sk, mk, obs, buf):
                     q[i] /= n
                 n = 1.0
                 now = joint_violation(quats[b], sk.limits[b], rv, e, alt)
-                if joint_violation(q, sk.limits[b], rv, e, alt) > now:
+                if joint_violation(q, sk.limits[b], rv, e, alt) > max(now, reach * reach):
                     q[:] = quats[b]
         else:
             q[:] = quats[b]
@@ -74,17 +76,17 @@ def predict_frame(motion, sk, mk, obs, buf):
 
 
 @njit(cache=True)
-def cover_segments(side_row, own, tolerance, t, covered_at):
-    """A labeled observation of a marker on segment ``own``, at distances ``side_row`` from
-    the cylinders' sides, covers at frame t that segment and every segment whose cylinder
-    side it lies within ``tolerance`` of (``covered_at``: the last frame each segment was covered).
+def cover_segments(dist_row, own, widths, tolerance, t, covered_at):
+    """A labeled observation of a marker on segment ``own``, at distances ``dist_row`` from
+    the bones, covers at frame t that segment and every segment whose cylinder surface it
+    lies within ``tolerance`` of (``covered_at``: the last frame each segment was covered).
     COV asks whether the tracked markers still sit on a segment, not which of two
     neighbours the tracker attached one to: a marker at a joint, or on a short bone beside
     a long one, fits both, and which one holds it is a coin toss that must not decide a
     skeleton's loss."""
     covered_at[own] = t
-    for s in range(side_row.shape[0]):
-        if side_row[s] < tolerance:
+    for s in range(dist_row.shape[0]):
+        if abs(dist_row[s] - widths[s]) < tolerance:
             covered_at[s] = t
 
 
@@ -156,7 +158,7 @@ def finish_frame(
             refit_pose(root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end)
             motion.last_refit[0] = t
     dist, side = bone_distances(obs, start, end, sk.widths)  # the pose is final from here on
-    update_markers(t, obs, side, pair_obs, pair_mk, sk, mk, cfg, buf)
+    update_markers(t, obs, dist, side, pair_obs, pair_mk, sk, mk, cfg, buf)
     if cfg.oracle:
         adopt_true_markers(t, obs, truth[0], truth[1], sk, mk, buf)
 
@@ -167,7 +169,8 @@ def finish_frame(
         if mk.state[k] == CONFIRMED:
             identities[base + pair_obs[n]] = mk.ids[k]
             labeled += 1
-            cover_segments(side[pair_obs[n]], mk.seg[k], cfg.surface_tolerance, t, covered_at)
+            cover_segments(dist[pair_obs[n]], mk.seg[k], sk.widths, cfg.surface_tolerance, t,
+                           covered_at)  # fmt: skip
     covered = 0
     for s in range(ns):
         if covered_at[s] > t - cfg.memory:
@@ -237,7 +240,7 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
     a, b = frames.offsets[t], frames.offsets[t + 1]
     if not frames.has_repeat[t]:
         obs = np.ascontiguousarray(frames.points[a:b])
-        d2, in_use = predict_frame(motion, sk, mk, obs, buf)
+        d2, in_use = predict_frame(motion, sk, mk, obs, buf, cfg.solve.max_turn)
         if cfg.oracle:
             labels = frames.labels[a:b]
             pair_obs, pair_mk = true_pairs(labels, mk)
@@ -252,7 +255,7 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
     for n in range(rows.shape[0]):
         obs[n] = frames.points[rows[n]]
     out_ids = np.full(rows.shape[0], -1, dtype=np.int64)
-    d2, in_use = predict_frame(motion, sk, mk, obs, buf)
+    d2, in_use = predict_frame(motion, sk, mk, obs, buf, cfg.solve.max_turn)
     if cfg.oracle:
         labels = frames.labels[rows]
         pair_obs, pair_mk = true_pairs(labels, mk)

@@ -111,16 +111,24 @@ def cylinder_error(dist, widths, cap):
 
 
 @njit(cache=True)
-def nearest_surface(side_row):
-    """The segment whose cut cylinder's side lies nearest an observation, and that distance,
-    from the observation's row of :func:`bone_distances`' sides."""
-    best = 1e300
-    best_s = -1
-    for s in range(side_row.shape[0]):
-        if side_row[s] < best:
-            best = side_row[s]
-            best_s = s
-    return best_s, best
+def nearest_surface(dist_row, side_row, widths, tolerance):
+    """The segment an observation sits on, from its row of :func:`bone_distances`, and its
+    distance to that segment's cylinder surface |d - W|: among the segments whose surface
+    (capsule) lies within ``tolerance``, the one whose cut cylinder's side lies nearest,
+    else the nearest surface. Near a joint a point lies on the shank's side and on the
+    thigh's cap alike, and only the side tells them apart; a marker on a bone's end cap
+    (the top of the head) has no side near it, and the capsule alone finds it."""
+    best_s, best_side = -1, 1e300
+    near_s, near = -1, 1e300
+    for s in range(dist_row.shape[0]):
+        e = abs(dist_row[s] - widths[s])
+        if e < near:
+            near_s, near = s, e
+        if e <= tolerance and side_row[s] < best_side:
+            best_s, best_side = s, side_row[s]
+    if best_s < 0:
+        return near_s, near
+    return best_s, abs(dist_row[best_s] - widths[best_s])
 
 
 @njit(cache=True)

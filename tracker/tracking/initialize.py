@@ -15,7 +15,7 @@ import numpy as np
 from tracker.body.kinematics import identity_quaternions
 from tracker.body.model import SkeletonArrays
 from tracker.kernels.cloud import fit_cloud
-from tracker.kernels.geometry import nearest_side, side_distance
+from tracker.kernels.geometry import bone_distances, nearest_surface
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import on_skin
 from tracker.tracking.records import CloudFit
@@ -131,12 +131,13 @@ def _attach(arr, obs, root, quats, settings, rot, start, end):
     taken (segment indices and offsets in the segment's frame)."""
     forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
     seg, off, kept = [], [], []
+    tolerance = settings.attach_tolerance * settings.surface_tolerance
     for z in obs:
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
             continue  # a duplicate or a reflection right next to a marker
-        s = nearest_side(z, start, end, arr.widths)  # on a limb's side, not a joint's cap
-        err = side_distance(z, start[s], end[s], arr.widths[s])
-        if err > settings.attach_tolerance * settings.surface_tolerance:
+        dist, side = bone_distances(z[None], start, end, arr.widths)
+        s, err = nearest_surface(dist[0], side[0], arr.widths, tolerance)
+        if err > tolerance:
             continue
         seg.append(s)
         local = rot[arr.body[s]].T @ (z - start[s])

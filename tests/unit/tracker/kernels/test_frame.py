@@ -36,7 +36,7 @@ def _predict(arr, prev, now):
     )  # fmt: skip
     buf = Buffers(rot=np.empty((arr.n_bodies, 3, 3)), start=np.empty((arr.n_segments, 3)),
                   end=np.empty((arr.n_segments, 3)), pred=np.zeros((4, 3)))  # fmt: skip
-    predict_frame(motion, arr.for_kernels(), new_markers(4), np.zeros((0, 3)), buf)
+    predict_frame(motion, arr.for_kernels(), new_markers(4), np.zeros((0, 3)), buf, 0.3)
     return motion.quats
 
 
@@ -47,12 +47,19 @@ def test_a_body_turning_within_its_limits_is_extrapolated_at_constant_velocity(m
     np.testing.assert_allclose(out[b], _quats(arr, b, hi - 0.1)[b], atol=1e-12)
 
 
-def test_a_body_is_not_extrapolated_farther_out_of_its_joint_limits(male):
+def test_a_body_is_not_extrapolated_far_out_of_its_joint_limits(male):
     arr, b = male
     hi = arr.limits[b, 0, 1]
     now = _quats(arr, b, hi - 0.05)
-    out = _predict(arr, _quats(arr, b, hi - 0.45), now)
+    out = _predict(arr, _quats(arr, b, hi - 0.45), now)  # would end 0.35 rad out
     np.testing.assert_array_equal(out[b], now[b])
+
+
+def test_a_body_turning_at_its_limit_is_extrapolated_a_little_past_it(male):
+    arr, b = male
+    hi = arr.limits[b, 0, 1]
+    out = _predict(arr, _quats(arr, b, hi - 0.1), _quats(arr, b, hi))
+    np.testing.assert_allclose(out[b], _quats(arr, b, hi + 0.1)[b], atol=1e-12)
 
 
 def test_a_body_outside_its_limits_is_extrapolated_back_towards_them(male):
@@ -80,11 +87,13 @@ def test_a_segment_is_covered_by_a_labeled_marker_on_its_surface_whichever_holds
     z = 0.5 * (start[s] + end[s]) + arr.widths[s] * side / np.linalg.norm(side)
     covered_at = np.full(arr.n_segments, -1)
     holder = 0  # the marker is attached to another segment
-    cover_segments(bone_distances(z[None], start, end, arr.widths)[1][0], holder, 0.01, 7,
+    row = bone_distances(z[None], start, end, arr.widths)[0][0]
+    cover_segments(row, holder, arr.widths, 0.01, 7,
                    covered_at)  # fmt: skip
     assert covered_at[s] == 7 and covered_at[holder] == 7
     far = z + 0.5 * side / np.linalg.norm(side)
     covered_at[:] = -1
-    cover_segments(bone_distances(far[None], start, end, arr.widths)[1][0], holder, 0.01, 7,
+    row = bone_distances(far[None], start, end, arr.widths)[0][0]
+    cover_segments(row, holder, arr.widths, 0.01, 7,
                    covered_at)  # fmt: skip
     assert covered_at[s] == -1 and covered_at[holder] == 7
