@@ -93,8 +93,8 @@ PROFILES: dict[str, Profile] = {
     # studies/default.toml: three short recordings per body, so that ten seeds of five
     # optimizers with about 30 full evaluations each fit in `make reproduce` on two cores
     "study": Profile("study", {"sheep": 3, "female": 3, "male": 3, "tiny": 2}, 6.0, (0.6, 1.0)),
-    "s12": Profile("s12", {"sheep": 3, "female": 3, "male": 3, "tiny": 2}, 12.0, (0.6, 1.0)),
-    "s16": Profile("s16", {"sheep": 3, "female": 3, "male": 3, "tiny": 2}, 16.0, (0.6, 1.0)),
+    # the study's three recordings at twice the length (bench landscape: is that enough?)
+    "medium": Profile("medium", {"sheep": 3, "female": 3, "male": 3, "tiny": 2}, 12.0, (0.6, 1.0)),
 }
 
 # The tiny body is always tiny: two short recordings whatever the profile.

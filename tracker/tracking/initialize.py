@@ -27,11 +27,10 @@ def _yaw(angle: float) -> np.ndarray:
     return np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
 
 
-def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None, search=True):
+def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None):
     """Pose (root, quaternions) fitted to ``obs`` and the markers attached: segment
     indices (K,) and offsets (K, 3) in each segment's frame. ``guess`` (root, quaternions)
-    is a further starting pose: the one tracked so far, when the tracker starts again;
-    without ``search`` only it is fitted (:func:`fits`).
+    is a further starting pose: the one tracked so far, when the tracker starts again.
     ``settings`` is a :class:`~tracker.tracking.settings.TrackerSettings`."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
@@ -40,11 +39,11 @@ def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None, searc
     if len(obs) == 0:
         empty = np.zeros(0, dtype=np.int64), np.zeros((0, 3))
         return np.zeros(3), identity_quaternions(nb), *empty
-    _, root, quats = fits(arr, obs, settings, guess, search)[0]
+    _, root, quats = fits(arr, obs, settings, guess)[0]
     return root, quats, *_attach(arr, obs, root, quats, settings, rot, start, end)
 
 
-def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None, search=True) -> list[tuple]:
+def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tuple]:
     """Fits of the skeleton into the (non-empty) cloud ``obs`` as (cost, root, quaternions),
     lowest robust cylinder cost first.
 
@@ -58,9 +57,9 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None, search=True
     found the true pose, cost 0.00034 -> 0.00007, root 7.8 -> 0.5 cm off; without the
     halving rule, real files lost track more often). ``guess`` is fitted as well: a body in
     an unusual pose (lying, upside down) is not found from upright headings, and a held
-    trunk is often right while a limb is lost. Without ``search`` (a body partly lost, not
-    lost: it is still where it was) the headings are skipped and only ``guess``, turned by
-    half and moved down and up, competes: about half the work of a full search."""
+    trunk is often right while a limb is lost (tried: restarting a partly lost body from
+    the held pose alone, 13-20% faster on search-box skeletons, lost real tracks: 85_12
+    frames not lost 99.2% -> 86.5% over seeds 0-5)."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
@@ -93,11 +92,9 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None, search=True
         fit(r, q, cfg.fine_iterations, 0.0, cfg.coarse_scale * robust)
         return fit(r, q, cfg.fine_iterations, 0.0, robust), r, q
 
-    out = []
-    if search or guess is None:
-        n = cfg.n_headings
-        rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
-        out += [free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]]
+    n = cfg.n_headings
+    rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
+    out = [free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]]
     if guess is not None:
         r, q = guess[0].copy(), guess[1].copy()
         fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)

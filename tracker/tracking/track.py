@@ -291,8 +291,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         loop[3] = wait * cfg.soft_lost_backoff if bad_for >= wait else soft
         loop[0] = loop[1] = 0
         guess = (body.motion.root, body.motion.quats)
-        lost = lost_for >= rule.lost_frames  # else partly lost: the body is where it was
-        start = initialize(arr, _observations(frames, t), cfg, guess=guess, search=lost)
+        start = initialize(arr, _observations(frames, t), cfg, guess=guess)
         body = _body_from(start, t, cap, int(body.mk.next_id[0]), hits, ns)
         restarts.append(t)
         t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
