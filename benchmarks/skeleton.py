@@ -42,9 +42,9 @@ class SkeletonBenchmark(Benchmark):
     # 4: simulator version 4 (the sheep bends into turns smoothly) and the best start fit
     # tried moved down and up; 5: a marker moves to the bone across its nearer joint when
     # it keeps still in that bone's frame (tracker.kernels.markers.moves_with_neighbour); 6: and
-    # to a bone no marker holds when it keeps its distance to their joint; 7: no body is
-    # extrapolated farther out of its joint limits, a frame's f-hat is capped (fhat_cap),
-    # start fits stop once converged (start_tolerance)
+    # to a bone no marker holds when it keeps its distance to their joint; 7: a frame's
+    # f-hat is capped (fhat_cap), COV asks whether a tracked marker lies on a segment's
+    # surface (docs/tracker-history.md)
     version = "7"
 
     def __init__(

@@ -77,3 +77,19 @@ def test_simulate_command_switches_artifacts_off(tmp_path):
 def test_unknown_dataset_is_a_clear_error(tmp_path, capsys):
     assert main(["simulate", "--dataset", "cow", "--out", str(tmp_path)]) == 2
     assert "unknown dataset 'cow'" in capsys.readouterr().err
+
+
+def test_bench_landscape_with_the_oracle_reports_both_landscapes(capsys):
+    code = main(["bench", "landscape", "--body", "tiny", "--profile", "small", "--dirs", "1",
+                 "--oracle", "--json"])  # fmt: skip
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["oracle"] is True
+    tracker, oracle = out["tiny"], out["tiny"]["oracle"]
+    for row in (tracker, oracle):
+        assert set(row["worse_share"]) == {"0.02", "0.05", "0.1", "0.2"}
+        assert len(row["points"]) == 1 + 4 + 5 * 10  # the truth, 1 direction per radius, cuts
+        assert set(row["recordings"]) == {"tiny_00", "tiny_01"}
+    # the same points, tracked twice: only the losses differ
+    assert [p["joint_cm"] for p in tracker["points"]] == [p["joint_cm"] for p in oracle["points"]]
+    assert tracker["points"][0]["terms"] != oracle["points"][0]["terms"]

@@ -5,6 +5,7 @@ from functools import partial
 import numpy as np
 import pytest
 
+from experiments.landscape import landscape
 from tests.conftest import map_on_both_cores
 from tracker.body.template import load_template
 from tracker.synthetic.simulate import simulate_recording
@@ -63,3 +64,15 @@ def test_moving_one_parameter_away_from_the_truth_raises_the_loss_for_every_one(
             moved.append(loss(c))
         rises.append(np.mean(moved) > base)
     assert all(rises), [n for n, r in zip(tpl.parameter_names, rises, strict=True) if not r]
+
+
+def test_on_the_small_profile_the_loss_is_lowest_at_the_truth_and_rises_away_from_it():
+    """Issue 19's landscape bar, on the small profile of one body (the male: two 8-s
+    recordings; README has the other bodies and profiles): of 20 skeletons at each
+    log-radius 0.05, 0.1 and 0.2 from the truth, at least 95% score worse than it; the loss
+    ranks the skeletons as their joint difference to the truth does (Spearman >= 0.8), and
+    rises along every cut (Kendall tau >= 0.8)."""
+    row = landscape(bodies=("male",), profile="small", n_dirs=20, seed=0)["male"]
+    assert min(row["worse_share"][r] for r in ("0.05", "0.1", "0.2")) >= 0.95, row["worse_share"]
+    assert row["spearman"] >= 0.8
+    assert row["cut_kendall_min"] >= 0.8, row["cut_kendall"]

@@ -10,19 +10,13 @@ from tracker.kernels.kinematics import forward_kinematics, marker_positions
 from tracker.kernels.markers import CONFIRMED, adopt_true_markers, update_markers
 from tracker.kernels.pose import refit_pose, solve_pose
 from tracker.kernels.quaternion import quat_multiply
-from tracker.kernels.solve import joint_violation
 
 
 @njit(cache=True)
-def predict_frame(motion, sk, mk, obs, buf, reach):
+def predict_frame(motion, sk, mk, obs, buf):
     """Extrapolate C_t at constant velocity (bodies not seen last frame hold their pose
-    relative to the parent, and so does a body the extrapolation would carry farther than
-    ``reach`` rad out of its joint limits, and farther than it is: a limb swung by one bad
-    frame must not fly on past where a joint can turn and the next solve, whose steps turn
-    a body at most ``reach``, can bring it back; a knee straightening at its limit still
-    moves on), predict every marker, and return
-    the squared distances of observations to the markers in use, (n_obs, n_in_use), with
-    the slots in use.
+    relative to the parent), predict every marker, and return the squared distances of
+    observations to the markers in use, (n_obs, n_in_use), with the slots in use.
     ``motion``, ``mk`` and ``buf`` are the :class:`~tracker.tracking.records.Motion`,
     :class:`~tracker.tracking.records.MarkerState` and
     :class:`~tracker.tracking.records.Buffers`; ``sk`` the
@@ -32,9 +26,6 @@ def predict_frame(motion, sk, mk, obs, buf, reach):
     q = np.empty(4)
     d = np.empty(4)
     conj = np.empty(4)
-    rv = np.empty(3)
-    e = np.empty(3)
-    alt = np.empty(3)
     for i in range(3):
         r = 2.0 * root[i] - prev_root[i]
         prev_root[i] = root[i]
@@ -46,13 +37,6 @@ def predict_frame(motion, sk, mk, obs, buf, reach):
             quat_multiply(conj, quats[b], d)
             quat_multiply(quats[b], d, q)
             n = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
-            if b > 0:
-                for i in range(4):
-                    q[i] /= n
-                n = 1.0
-                now = joint_violation(quats[b], sk.limits[b], rv, e, alt)
-                if joint_violation(q, sk.limits[b], rv, e, alt) > max(now, reach * reach):
-                    q[:] = quats[b]
         else:
             q[:] = quats[b]
             n = 1.0
@@ -157,8 +141,8 @@ def finish_frame(
                 pz[n] = obs[pair_obs[n]]
             refit_pose(root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end)
             motion.last_refit[0] = t
-    dist, side = bone_distances(obs, start, end, sk.widths)  # the pose is final from here on
-    update_markers(t, obs, dist, side, pair_obs, pair_mk, sk, mk, cfg, buf)
+    dist = bone_distances(obs, start, end)  # the pose is final from here on
+    update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf)
     if cfg.oracle:
         adopt_true_markers(t, obs, truth[0], truth[1], sk, mk, buf)
 
@@ -240,7 +224,7 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
     a, b = frames.offsets[t], frames.offsets[t + 1]
     if not frames.has_repeat[t]:
         obs = np.ascontiguousarray(frames.points[a:b])
-        d2, in_use = predict_frame(motion, sk, mk, obs, buf, cfg.solve.max_turn)
+        d2, in_use = predict_frame(motion, sk, mk, obs, buf)
         if cfg.oracle:
             labels = frames.labels[a:b]
             pair_obs, pair_mk = true_pairs(labels, mk)
@@ -255,7 +239,7 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
     for n in range(rows.shape[0]):
         obs[n] = frames.points[rows[n]]
     out_ids = np.full(rows.shape[0], -1, dtype=np.int64)
-    d2, in_use = predict_frame(motion, sk, mk, obs, buf, cfg.solve.max_turn)
+    d2, in_use = predict_frame(motion, sk, mk, obs, buf)
     if cfg.oracle:
         labels = frames.labels[rows]
         pair_obs, pair_mk = true_pairs(labels, mk)

@@ -78,18 +78,15 @@ def side_distance(z, a, b, width):
 
 
 @njit(cache=True)
-def bone_distances(obs, start, end, widths):
-    """The distance of every observation to every bone (n_obs, n_seg), for CY, and to every
-    cut cylinder's side (:func:`side_distance`, n_obs, n_seg), for which segment a marker
-    sits on: computed once a frame, read by CY, the coverage and the marker bookkeeping."""
+def bone_distances(obs, start, end):
+    """(n_obs, n_seg): the distance of every observation to every bone, computed once a
+    frame and read by CY, the coverage and the marker bookkeeping."""
     q = np.empty(3)
-    dist = np.empty((obs.shape[0], start.shape[0]))
-    side = np.empty((obs.shape[0], start.shape[0]))
+    out = np.empty((obs.shape[0], start.shape[0]))
     for i in range(obs.shape[0]):
         for s in range(start.shape[0]):
-            dist[i, s] = closest_on_bone(obs[i], start[s], end[s], q)
-            side[i, s] = side_distance(obs[i], start[s], end[s], widths[s])
-    return dist, side
+            out[i, s] = closest_on_bone(obs[i], start[s], end[s], q)
+    return out
 
 
 @njit(cache=True)
@@ -111,24 +108,17 @@ def cylinder_error(dist, widths, cap):
 
 
 @njit(cache=True)
-def nearest_surface(dist_row, side_row, widths, tolerance):
-    """The segment an observation sits on, from its row of :func:`bone_distances`, and its
-    distance to that segment's cylinder surface |d - W|: among the segments whose surface
-    (capsule) lies within ``tolerance``, the one whose cut cylinder's side lies nearest,
-    else the nearest surface. Near a joint a point lies on the shank's side and on the
-    thigh's cap alike, and only the side tells them apart; a marker on a bone's end cap
-    (the top of the head) has no side near it, and the capsule alone finds it."""
-    best_s, best_side = -1, 1e300
-    near_s, near = -1, 1e300
+def nearest_surface(dist_row, widths):
+    """:func:`best_surface` from one observation's row of :func:`bone_distances`: the
+    segment whose cylinder surface lies nearest, and that distance |d - W|."""
+    best = 1e300
+    best_s = -1
     for s in range(dist_row.shape[0]):
         e = abs(dist_row[s] - widths[s])
-        if e < near:
-            near_s, near = s, e
-        if e <= tolerance and side_row[s] < best_side:
-            best_s, best_side = s, side_row[s]
-    if best_s < 0:
-        return near_s, near
-    return best_s, abs(dist_row[best_s] - widths[best_s])
+        if e < best:
+            best = e
+            best_s = s
+    return best_s, best
 
 
 @njit(cache=True)

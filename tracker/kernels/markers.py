@@ -162,16 +162,15 @@ def adopt_true_markers(t, obs, obs_labels, label_segment, sk, mk, buf):
 
 
 @njit(cache=True)
-def update_markers(t, obs, dist, side, pair_obs, pair_mk, sk, mk, cfg, buf):
+def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
     """After the solve of frame t: offsets follow the skin, a marker moves to another
     segment when that one keeps fitting it better or to the bone across its nearer joint
     when it moves with that one (Schubert et al. 2015), markers never
     confirmed are dropped, and points that lie on a cylinder surface, clear of every
     labeled point, become new (tentative) markers with public ids from ``mk.next_id``.
     ``buf`` is the frame's :class:`~tracker.tracking.records.Buffers` (its pose after the
-    solve; ``pred`` is overwritten), ``dist`` and ``side`` the observations' distances to
-    the bones and the cylinders' sides there (:func:`~tracker.kernels.geometry.bone_distances`,
-    read by :func:`~tracker.kernels.geometry.nearest_surface`). With ``cfg.oracle`` the segments
+    solve; ``pred`` is overwritten), ``dist`` the observations' distances to the bones there
+    (:func:`~tracker.kernels.geometry.bone_distances`). With ``cfg.oracle`` the segments
     are the true ones: offsets follow the skin, and nothing else changes here
     (:func:`adopt_true_markers`)."""
     body, bones, widths, seg_markers = sk.body, sk.bones, sk.widths, sk.markers
@@ -223,7 +222,7 @@ def update_markers(t, obs, dist, side, pair_obs, pair_mk, sk, mk, cfg, buf):
             mk_state[k] = CONFIRMED
         if cfg.oracle:
             continue
-        best, err = nearest_surface(dist[i], side[i], widths, surface_tolerance)
+        best, err = nearest_surface(dist[i], widths)
         own = abs(dist[i, s] - widths[s])
         if best != s and own - err > switch_margin:
             if mk_alt[k] == best:
@@ -276,7 +275,7 @@ def update_markers(t, obs, dist, side, pair_obs, pair_mk, sk, mk, cfg, buf):
                         break
         if not clear:
             continue
-        s, err = nearest_surface(dist[i], side[i], widths, surface_tolerance)
+        s, err = nearest_surface(dist[i], widths)
         if err > surface_tolerance:
             continue
         # a segment takes at most one marker more than the template puts on it (counting

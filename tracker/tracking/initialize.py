@@ -15,7 +15,7 @@ import numpy as np
 from tracker.body.kinematics import identity_quaternions
 from tracker.body.model import SkeletonArrays
 from tracker.kernels.cloud import fit_cloud
-from tracker.kernels.geometry import bone_distances, nearest_surface
+from tracker.kernels.geometry import best_surface
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import on_skin
 from tracker.tracking.records import CloudFit
@@ -94,12 +94,7 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
 
     n = cfg.n_headings
     rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
-    out = [free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]]
-    if guess is not None:
-        r, q = guess[0].copy(), guess[1].copy()
-        fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)
-        out.append(free_fit(r, q))
-    out.sort(key=lambda c: c[0])
+    out = sorted((free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]), key=lambda c: c[0])
     turned = _heading(out[0][2][0]) + np.pi
     if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
         out.append(free_fit(*rigid_fit(turned)[1:]))
@@ -110,6 +105,10 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         moved = free_fit(r, q)
         if moved[0] < cfg.shift_gain * best[0]:
             out.append(moved)
+    if guess is not None:
+        r, q = guess[0].copy(), guess[1].copy()
+        fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)
+        out.append(free_fit(r, q))
     return sorted(out, key=lambda c: c[0])
 
 
@@ -132,8 +131,7 @@ def _attach(arr, obs, root, quats, settings, rot, start, end):
     for z in obs:
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
             continue  # a duplicate or a reflection right next to a marker
-        dist, side = bone_distances(z[None], start, end, arr.widths)
-        s, err = nearest_surface(dist[0], side[0], arr.widths, tolerance)
+        s, err = best_surface(z, start, end, arr.widths)
         if err > tolerance:
             continue
         seg.append(s)
