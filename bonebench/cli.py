@@ -246,7 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="write synthetic recordings with known ground truth")
     p.add_argument("--dataset", default="all", help="sheep, female, male, tiny or all")
-    p.add_argument("--profile", default="default", help="full, default, small (see README)")
+    p.add_argument(
+        "--profile", default="default", help="full, default, study, medium, small (see README)"
+    )
     p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
     p.add_argument("--out", default="results/recordings", help="output folder")
     p.add_argument("--quiet", action="store_true")
