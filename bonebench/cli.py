@@ -200,6 +200,8 @@ def _fit(args) -> int:
 def _validate_real(args) -> int:
     from experiments.real_validation import (
         REAL_DIR,
+        fit_against_baseline,
+        format_fit_against_baseline,
         format_spread,
         format_table,
         seed_spread,
@@ -216,7 +218,8 @@ def _validate_real(args) -> int:
         skeleton = load_template(summary.parent / "fitted_template.toml").skeleton()
         for name in json.loads(summary.read_text())["recordings"]:
             fitted[name] = skeleton
-    rows = validate_real(folder, lambda stem: fitted.get(stem, default), seed=args.seed)
+    rows = validate_real(folder, lambda stem: fitted.get(stem, default), seed=args.seed,
+                         baseline=default if fitted else None)  # fmt: skip
     if args.json:
         for row in rows:
             print(json.dumps(row, default=float))
@@ -225,6 +228,9 @@ def _validate_real(args) -> int:
         if len(args.seed) > 1:
             print()
             print(format_spread(seed_spread(rows)))
+        if fitted:
+            print()
+            print(format_fit_against_baseline(fit_against_baseline(rows)))
     return 0
 
 

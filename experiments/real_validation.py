@@ -25,6 +25,8 @@ from tracker.tracking.track import track
 __all__ = [
     "REAL_DIR",
     "bars",
+    "fit_against_baseline",
+    "format_fit_against_baseline",
     "format_spread",
     "format_table",
     "ghost_sources",
@@ -66,6 +68,8 @@ def validate_file(
         "reinitializations": reinit,
         "no_lost_track": bool(no_loss == 1.0),  # a restart that holds every frame is no loss
         "fps": res.frames_tracked / max(res.cpu_time, 1e-9),
+        "loss": res.loss,
+        "identities": int(res.n_markers),
         "added_ghost_unlabeled": ev.ghost_unlabeled_share(lab, ids, ADDED_GHOST),
         "file_ghost_unlabeled": ev.ghost_unlabeled_share(lab, ids, -1),
         "file_ghost_unlabeled_by_label": _by_ghost_label(path, rec, ids),
@@ -79,12 +83,15 @@ def validate_real(
     seed: int | Sequence[int] = 0,
     occlusion_share: float = 0.10,
     ghosts_per_frame: int = 2,
+    baseline: Skeleton | None = None,
 ) -> list[dict]:
     """:func:`validate_file` for every ``*.c3d`` in ``folder`` (sorted by name) and every
     seed (one or several; rows by file, then seed).
 
     ``skeleton_for``: one skeleton for all files, or a mapping / function from file stem
-    to skeleton; by default the built-in ``human_male`` template."""
+    to skeleton; by default the built-in ``human_male`` template. ``baseline``: a file
+    tracked with another skeleton (a fit) is tracked with this one too, its row right
+    after (:func:`fit_against_baseline` compares them)."""
     if skeleton_for is None:
         from tracker.body.template import load_template
 
@@ -99,7 +106,52 @@ def validate_real(
             sk = skeleton_for(path.stem)
         for one in [seed] if isinstance(seed, int) else seed:
             rows.append(validate_file(path, sk, one, occlusion_share, ghosts_per_frame))
+            if baseline is not None and sk is not baseline:
+                rows.append(validate_file(path, baseline, one, occlusion_share, ghosts_per_frame))
     return rows
+
+
+def fit_against_baseline(rows: list[dict]) -> list[dict]:
+    """Per file and seed tracked with two skeletons (:func:`validate_real` with a
+    ``baseline``): the fit's and the baseline's loss, purity, markers labeled, restarts and
+    identities, and whether the fit is no worse on purity, markers labeled and restarts
+    (issue 19: a lower loss must mean better tracking)."""
+    by_key: dict[tuple, list[dict]] = {}
+    for row in rows:
+        by_key.setdefault((row["file"], row["seed"]), []).append(row)
+    out = []
+    for (name, seed), pair in by_key.items():
+        if len(pair) != 2:
+            continue
+        fit, base = pair
+        item = {"file": name, "seed": seed, "fit": fit["template"], "baseline": base["template"]}
+        for key in ("loss", "purity", "labeled_share", "reinitializations", "identities"):
+            item[key] = (fit[key], base[key])
+        item["no_worse"] = bool(
+            fit["purity"] >= base["purity"]
+            and fit["labeled_share"] >= base["labeled_share"]
+            and fit["reinitializations"] <= base["reinitializations"]
+        )
+        out.append(item)
+    return out
+
+
+def format_fit_against_baseline(items: list[dict]) -> str:
+    """A markdown table of :func:`fit_against_baseline`: each score as fit / baseline."""
+    lines = [
+        "| file | seed | Eq. 4 loss | purity | markers labeled | re-inits | identities "
+        "| fit no worse |",
+        "|" + "---|" * 8,
+    ]
+    for it in items:
+        (lf, lb), (pf, pb), (sf, sb) = it["loss"], it["purity"], it["labeled_share"]
+        (rf, rb), (idf, idb) = it["reinitializations"], it["identities"]
+        lines.append(
+            f"| {it['file']} | {it['seed']} | {lf:.4f} / {lb:.4f} | {pf:.1%} / {pb:.1%} "
+            f"| {sf:.1%} / {sb:.1%} | {rf} / {rb} | {idf} / {idb} "
+            f"| {'yes' if it['no_worse'] else 'no'} |"
+        )
+    return "\n".join(lines)
 
 
 def bars(row: dict) -> dict[str, bool]:
@@ -125,6 +177,8 @@ _COLUMNS = (  # key, header, format
     ("frames_without_loss", "frames not lost", "{:.1%}"),
     ("reinitializations", "re-inits", "{}"),
     ("fps", "frames/s", "{:.0f}"),
+    ("loss", "Eq. 4 loss", "{:.4f}"),
+    ("identities", "identities", "{}"),
     ("added_ghost_unlabeled", "added ghosts unlabeled", "{:.1%}"),
     ("copy_unlabeled", "copy not a 2nd marker", "{:.1%}"),
     ("file_ghost_unlabeled_by_label", "file ghosts unlabeled (literal)", None),
@@ -156,19 +210,23 @@ SPREAD = (  # key, header, format of mean, min and max
     ("labeled_share", "markers labeled", "{:.1%}"),
     ("frames_without_loss", "frames not lost", "{:.1%}"),
     ("reinitializations", "re-inits", "{:.0f}"),
+    ("loss", "Eq. 4 loss", "{:.4f}"),
 )
 
 
 def seed_spread(rows: list[dict]) -> list[dict]:
-    """Per file, over the seeds among ``rows``: (mean, min, max) of the main scores, and how
-    many seeds tracked without loss. One seed's figures are one draw: the shuffle and the
-    degradation move single files by tens of points."""
-    by_file: dict[str, list[dict]] = {}
+    """Per file (and skeleton, where a file was tracked with two), over the seeds among
+    ``rows``: (mean, min, max) of the main scores, and how many seeds tracked without
+    loss. One seed's figures are one draw: the shuffle and the degradation move single
+    files by tens of points."""
+    by_file: dict[tuple, list[dict]] = {}
     for row in rows:
-        by_file.setdefault(row["file"], []).append(row)
+        by_file.setdefault((row["file"], row["template"]), []).append(row)
+    several = {f for f, _ in by_file if sum(g == f for g, _ in by_file) > 1}
     out = []
-    for name, rs in by_file.items():
-        item = {"file": name, "seeds": [r["seed"] for r in rs]}
+    for (name, template), rs in by_file.items():
+        label = f"{name} ({template})" if name in several else name
+        item = {"file": label, "seeds": [r["seed"] for r in rs]}
         for key, _, _ in SPREAD:
             v = np.array([r[key] for r in rs], dtype=float)
             item[key] = (float(v.mean()), float(v.min()), float(v.max()))

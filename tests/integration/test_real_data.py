@@ -168,7 +168,7 @@ def test_bar_hdm_copies_do_not_become_second_markers(rows):
     assert _row(rows, HDM)["copy_unlabeled"] == 1.0
 
 
-def test_cli_validates_each_file_with_the_fit_that_covers_it(tmp_path, capsys):
+def test_cli_validates_each_file_with_the_fit_that_covers_it_and_the_template(tmp_path, capsys):
     from bonebench.cli import main
     from runner.fit import fit
 
@@ -182,9 +182,14 @@ def test_cli_validates_each_file_with_the_fit_that_covers_it(tmp_path, capsys):
     capsys.readouterr()
     code = main(["validate-real", "--folder", str(tmp_path / "c3d"),
                  "--fits", str(tmp_path / "fits")])  # fmt: skip
-    lines = capsys.readouterr().out.splitlines()
-    assert code == 0 and len(lines) == 3
-    assert lines[2].startswith(f"| {SMALL} | 0 | human_male_fitted | {FRAMES[SMALL]} |")
+    tables = capsys.readouterr().out.split("\n\n")
+    assert code == 0 and len(tables) == 2
+    rows = tables[0].splitlines()[2:]
+    assert rows[0].startswith(f"| {SMALL} | 0 | human_male_fitted | {FRAMES[SMALL]} |")
+    assert rows[1].startswith(f"| {SMALL} | 0 | human_male | {FRAMES[SMALL]} |")
+    compared = tables[1].splitlines()  # the fit against the template it started from
+    assert compared[0].startswith("| file | seed | Eq. 4 loss |") and len(compared) == 3
+    assert compared[2].startswith(f"| {SMALL} | 0 | ")
 
 
 def test_several_seeds_give_a_row_each_and_a_table_of_mean_and_range(tmp_path, capsys):
