@@ -64,20 +64,6 @@ def closest_on_bone(z, a, b, q):
 
 
 @njit(cache=True)
-def side_distance(z, a, b, width):
-    """Distance of z to the muscle cylinder of bone a-b (radius ``width``) cut off at the
-    bone's ends: past an end, the distance is to the rim."""
-    abx, aby, abz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    px, py, pz = z[0] - a[0], z[1] - a[1], z[2] - a[2]
-    den = abx * abx + aby * aby + abz * abz
-    u = (px * abx + py * aby + pz * abz) / den if den > 0.0 else 0.0
-    dx, dy, dz = px - u * abx, py - u * aby, pz - u * abz
-    radial = np.sqrt(dx * dx + dy * dy + dz * dz) - width
-    over = -u if u < 0.0 else (u - 1.0 if u > 1.0 else 0.0)
-    return np.sqrt(over * over * den + radial * radial)
-
-
-@njit(cache=True)
 def bone_distances(obs, start, end):
     """(n_obs, n_seg): the distance of every observation to every bone, computed once a
     frame and read by CY, the coverage and the marker bookkeeping."""
@@ -137,13 +123,20 @@ def best_surface(z, start, end, widths):
 
 @njit(cache=True)
 def nearest_side(z, start, end, widths):
-    """Segment whose cylinder lies closest to z, the cylinder cut off at the bone's ends
-    (:func:`side_distance`). A point just below a knee lies on the shank's side and on the
-    thigh's capsule cap alike; only the side tells them apart."""
+    """Segment whose cylinder lies closest to z, the cylinder cut off at the bone's ends:
+    past an end, the distance is to the rim. A point just below a knee lies on the
+    shank's side and on the thigh's capsule cap alike; only the side tells them apart."""
     best = 1e300
     best_s = -1
     for s in range(start.shape[0]):
-        e = side_distance(z, start[s], end[s], widths[s])
+        abx, aby, abz = end[s, 0] - start[s, 0], end[s, 1] - start[s, 1], end[s, 2] - start[s, 2]
+        px, py, pz = z[0] - start[s, 0], z[1] - start[s, 1], z[2] - start[s, 2]
+        den = abx * abx + aby * aby + abz * abz
+        u = (px * abx + py * aby + pz * abz) / den if den > 0.0 else 0.0
+        dx, dy, dz = px - u * abx, py - u * aby, pz - u * abz
+        radial = np.sqrt(dx * dx + dy * dy + dz * dz) - widths[s]
+        over = -u if u < 0.0 else (u - 1.0 if u > 1.0 else 0.0)
+        e = np.sqrt(over * over * den + radial * radial)
         if e < best:
             best = e
             best_s = s

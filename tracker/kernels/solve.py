@@ -120,26 +120,6 @@ def _violation(rv, lim, e):
 
 
 @njit(cache=True)
-def joint_violation(q, lim, rv, e, alt):
-    """Squared excess of local rotation q over its (3, 2) limits; its rotation vector (on
-    the branch nearer the allowed box) into rv and the per-axis excess into e. ``alt`` is
-    scratch (3,)."""
-    quat_log(q, rv)
-    viol = _violation(rv, lim, e)
-    th = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
-    if viol > 0.0 and th > 0.5 * np.pi:
-        # near half a turn the same rotation is also (th - 2 pi) about the same axis:
-        # measure the limits on whichever branch lies nearer the allowed box
-        k = 1.0 - 2.0 * np.pi / th
-        for i in range(3):
-            alt[i] = k * rv[i]
-        if _violation(alt, lim, e) < viol:
-            rv[:] = alt
-        viol = _violation(rv, lim, e)
-    return viol
-
-
-@njit(cache=True)
 def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
     """Quadratic joint-limit cost l(C_t) (rotation vector outside its range), and its
     Gauss-Newton terms added into h and g when ``accumulate``."""
@@ -150,7 +130,18 @@ def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
     e = np.empty(3)
     cost = 0.0
     for b in range(1, quats.shape[0]):
-        viol = joint_violation(quats[b], limits[b], rv, e, alt)
+        quat_log(quats[b], rv)
+        viol = _violation(rv, limits[b], e)
+        th = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
+        if viol > 0.0 and th > 0.5 * np.pi:
+            # near half a turn the same rotation is also (th - 2 pi) about the same axis:
+            # measure the limits on whichever branch lies nearer the allowed box
+            k = 1.0 - 2.0 * np.pi / th
+            for i in range(3):
+                alt[i] = k * rv[i]
+            if _violation(alt, limits[b], a[0]) < viol:
+                rv[:] = alt
+                viol = _violation(rv, limits[b], e)
         if viol == 0.0:
             continue
         cost += weight * viol

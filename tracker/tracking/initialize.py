@@ -57,9 +57,7 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     found the true pose, cost 0.00034 -> 0.00007, root 7.8 -> 0.5 cm off; without the
     halving rule, real files lost track more often). ``guess`` is fitted as well: a body in
     an unusual pose (lying, upside down) is not found from upright headings, and a held
-    trunk is often right while a limb is lost (tried: restarting a partly lost body from
-    the held pose alone, 13-20% faster on search-box skeletons, lost real tracks: 85_12
-    frames not lost 99.2% -> 86.5% over seeds 0-5)."""
+    trunk is often right while a limb is lost."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
@@ -127,12 +125,11 @@ def _attach(arr, obs, root, quats, settings, rot, start, end):
     taken (segment indices and offsets in the segment's frame)."""
     forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
     seg, off, kept = [], [], []
-    tolerance = settings.attach_tolerance * settings.surface_tolerance
     for z in obs:
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
             continue  # a duplicate or a reflection right next to a marker
         s, err = best_surface(z, start, end, arr.widths)
-        if err > tolerance:
+        if err > settings.attach_tolerance * settings.surface_tolerance:
             continue
         seg.append(s)
         local = rot[arr.body[s]].T @ (z - start[s])
