@@ -22,7 +22,7 @@ def predict_frame(motion, sk, mk, obs, buf):
     :class:`~tracker.tracking.records.MarkerState` and
     :class:`~tracker.tracking.records.Buffers`; ``sk`` the
     :class:`~tracker.body.model.KernelSkeleton`."""
-    root, quats, prev_root, prev_quats, moving, _, _, _ = motion
+    root, quats, prev_root, prev_quats, moving, _, _ = motion
     rot, start, end, pred, _ = buf
     q = np.empty(4)
     d = np.empty(4)
@@ -87,7 +87,7 @@ def finish_frame(
     :class:`~tracker.tracking.records.KernelSettings`.
     ``truth`` = (true marker of each observation, segment of each true marker): with
     ``cfg.oracle`` the true markers not yet in use are adopted, else both are empty."""
-    root, quats, prev_root, prev_quats, moving, _, _, _ = motion
+    root, quats, prev_root, prev_quats, moving, _, _ = motion
     rot, start, end, pred, clock = buf
     tick = ticks()
     r0 = root.copy()
@@ -97,9 +97,7 @@ def finish_frame(
         pz = np.empty((pair_obs.shape[0], 3))
         for n in range(pair_obs.shape[0]):
             pz[n] = obs[pair_obs[n]]
-        fhat = solve_pose(
-            root, quats, sk, mk, pair_mk, pz, cfg.solve, rot, start, end, motion.damping[0:1]
-        )
+        fhat = solve_pose(root, quats, sk, mk, pair_mk, pz, cfg.solve, rot, start, end)
         marker_positions(start, rot, sk.body, mk.seg, mk.off, pred)
         good = np.empty(pair_obs.shape[0], dtype=np.bool_)
         for n in range(pair_obs.shape[0]):
@@ -144,10 +142,7 @@ def finish_frame(
             pz = np.empty((pair_obs.shape[0], 3))
             for n in range(pair_obs.shape[0]):
                 pz[n] = obs[pair_obs[n]]
-            refit_pose(
-                root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end,
-                motion.damping[1:2],
-            )  # fmt: skip
+            refit_pose(root, quats, sk, mk, pair_mk, pz, obs, free, cfg.refit, rot, start, end)
             motion.last_refit[0] = t
     tick = lap(clock, 3, tick)
     dist = bone_distances(obs, start, end)  # the pose is final from here on

@@ -16,20 +16,13 @@ from tracker.kernels.solve import (
 
 
 @njit(cache=True)
-def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, start, end, lam):
+def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, start, end):
     """Levenberg-Marquardt on the labeled markers' residuals (Huber-weighted) plus l(C_t)
     plus ``solve.cloud_weight`` times the cylinder-surface distance of the unlabeled
     observations (``free``), which pulls a limb that lost its markers back into the points
     nothing explains, so they can be re-acquired. A step is taken only if it lowers the
-    cost, else the damping grows. The damping is carried from solve to solve (``lam``, one
-    element, updated): a solve starts from the damping the last one ended with, lowered
-    once more by ``solve.damping_down`` as after an accepted step, and never below
-    ``solve.damping``. Consecutive frames need about the same damping; starting every frame
-    from the floor cost one to two rejected steps per solve, and starting from the last
-    value unlowered left the solves under-converged (docs/tracker-history.md, version 8).
-    ``sk`` is the
-    :class:`~tracker.body.model.KernelSkeleton`, ``mk`` the
-    :class:`~tracker.tracking.records.MarkerState`, ``solve`` a
+    cost, else the damping grows. ``sk`` is the :class:`~tracker.body.model.KernelSkeleton`,
+    ``mk`` the :class:`~tracker.tracking.records.MarkerState`, ``solve`` a
     :class:`~tracker.tracking.records.PoseSolve`. Updates root and quats in place; returns
     the cost."""
     parent, body, bones, body_parent, anc = sk.parent, sk.body, sk.bones, sk.body_parent, sk.anc
@@ -43,7 +36,7 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
     dx = np.empty(n)
     t_root = np.empty(3)
     t_quats = np.empty_like(quats)
-    mu = max(damping, lam[0] / solve.damping_down)
+    lam = damping
 
     def total(r_, q_):
         forward_kinematics(r_, q_, parent, body, bones, rot, start, end)
@@ -69,7 +62,7 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
         for _attempt in range(solve.attempts):
             h[:, :] = h0
             for i in range(n):
-                h[i, i] += mu
+                h[i, i] += lam
                 g[i] = -g0[i]
             tree_cholesky_solve(h, g, anc, dx)
             t_root[:] = root
@@ -82,28 +75,26 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
                 root[:] = t_root
                 quats[:, :] = t_quats
                 cost = trial
-                mu = max(damping, mu / solve.damping_down)
+                lam = max(damping, lam / solve.damping_down)
                 accepted = True
                 break
-            mu *= solve.damping_up
+            lam *= solve.damping_up
         if not accepted:
             break
-    lam[0] = mu
     forward_kinematics(root, quats, parent, body, bones, rot, start, end)
     return cost
 
 
 @njit(cache=True)
-def solve_pose(root, quats, sk, mk, pair_mk, pair_z, solve, rot, start, end, lam):
+def solve_pose(root, quats, sk, mk, pair_mk, pair_z, solve, rot, start, end):
     """Levenberg-Marquardt on the marker residuals (Huber-weighted) plus l(C_t) (see
-    :func:`refit_pose`, here without unlabeled points: ``solve.cloud_weight`` is 0; ``lam``
-    the carried damping). Updates
+    :func:`refit_pose`, here without unlabeled points: ``solve.cloud_weight`` is 0). Updates
     root and quats in place and returns Eq. 3's f-hat (plain squared residuals plus l(C_t))
     at the result."""
     none = np.zeros((0, 3))
     refit_pose(
         root, quats, sk, mk, pair_mk, pair_z, none, np.zeros(0, dtype=np.bool_), solve, rot,
-        start, end, lam,
+        start, end,
     )  # fmt: skip
     h = np.empty((1, 1))
     g = np.empty(1)

@@ -36,13 +36,9 @@ MarkerState = namedtuple(
 
 # The pose of a body and what the constant-velocity prediction needs: root (3,) and local
 # quaternions (n_bodies, 4) now and one frame before, which bodies moved with a marker last
-# frame, the last frame the limbs were pulled towards unlabeled points (1,), per segment
-# the last frame a labeled observation lay on its cylinder surface (n_seg,; COV), and the
-# Levenberg-Marquardt damping the per-frame solve and the limb pull ended with (2,; where
-# the next ones start, tracker.kernels.pose).
-Motion = namedtuple(
-    "Motion", "root quats prev_root prev_quats moving last_refit covered_at damping"
-)
+# frame, the last frame the limbs were pulled towards unlabeled points (1,), and per segment
+# the last frame a labeled observation lay on its cylinder surface (n_seg,; COV).
+Motion = namedtuple("Motion", "root quats prev_root prev_quats moving last_refit covered_at")
 
 # Per-frame work arrays: world rotations (n_bodies, 3, 3), joints (n_seg, 3) at both ends of
 # each bone, and marker predictions (cap, 3); ``clock`` counts the ticks spent in each phase

@@ -31,7 +31,7 @@ class TrackerSettings:
     min_pairs: int = 3  # pairs below which a frame holds still and counts as lost
     # --- the per-frame pose solve (Eq. 3) ---
     n_iter: int = 2  # Gauss-Newton iterations per frame
-    damping: float = 1e-4  # floor of the carried LM damping: keeps unobserved joints still
+    damping: float = 1e-4  # keeps unobserved joints where they were
     huber: float = 0.02  # m, residuals beyond this weigh less in the pose solve
     limit_weight: float = 10.0  # weight of l(C_t), per rad^2 outside the limits
     max_shift: float = 0.1  # m per step for the root: linearisation holds only so far

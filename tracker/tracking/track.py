@@ -189,7 +189,7 @@ def _body_from(start, t, cap, next_id, confirm_hits, n_segments) -> _Body:
     motion = Motion(
         root=root.copy(), quats=quats.copy(), prev_root=root.copy(), prev_quats=quats.copy(),
         moving=np.ones(len(quats), dtype=bool), last_refit=np.array([-(10**9)], dtype=np.int64),
-        covered_at=np.full(n_segments, -(10**9), dtype=np.int64), damping=np.zeros(2),
+        covered_at=np.full(n_segments, -(10**9), dtype=np.int64),
     )  # fmt: skip
     return _Body(motion=motion, mk=mk)
 

@@ -1,4 +1,4 @@
-"""tracker.kernels.pose: the pose solve recovers a known pose, and carries its damping."""
+"""tracker.kernels.pose: the pose solve recovers a known pose."""
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -10,9 +10,7 @@ from tracker.tracking.records import new_markers
 from tracker.tracking.settings import TrackerSettings, kernel_settings
 
 
-def _problem(n_iter=8, damping=1e-9):
-    """A random pose, markers on it, a start 1 cm and about 0.03 rad per body off, and the
-    solve's inputs (joint limits wide open)."""
+def test_pose_solve_recovers_a_known_pose():
     sk, arr, root, quats, rng = random_pose(3)
     seg = np.repeat(np.arange(arr.n_segments), 3).astype(np.int64)
     off = rng.normal(0, 0.08, (len(seg), 3))
@@ -27,27 +25,10 @@ def _problem(n_iter=8, damping=1e-9):
     free = np.full_like(arr.limits, 0.0)
     free[:, :, 0], free[:, :, 1] = -10, 10
     rot2, start2, end2 = np.empty_like(rot), np.empty_like(start), np.empty_like(start)
-    kcfg = kernel_settings(TrackerSettings(n_iter=n_iter, damping=damping, limit_weight=1.0), 100.0)
+    kcfg = kernel_settings(TrackerSettings(n_iter=8, damping=1e-9, limit_weight=1.0), 100.0)
     pairs = np.arange(len(seg), dtype=np.int64)
     mk = new_markers(len(seg))._replace(seg=seg, off=off)
     sk_free = arr.for_kernels()._replace(limits=free)
-    args = (noisy_root, noisy_q, sk_free, mk, pairs, z, kcfg.solve, rot2, start2, end2)
-    return args, start
-
-
-def test_pose_solve_recovers_a_known_pose():
-    args, start = _problem()
-    cost = solve_pose(*args, np.zeros(1))
+    cost = solve_pose(noisy_root, noisy_q, sk_free, mk, pairs, z, kcfg.solve, rot2, start2, end2)
     assert cost < 1e-12
-    np.testing.assert_allclose(args[-2], start, atol=1e-6)
-
-
-def test_a_solve_starts_from_the_damping_the_last_one_ended_with():
-    floor = 1e-4
-    (root, quats, *rest), _ = _problem(n_iter=2, damping=floor)
-    lam = np.zeros(1)
-    from_floor = solve_pose(root.copy(), quats.copy(), *rest, lam)
-    assert lam[0] >= floor  # written back, never below the floor
-    # carried from a solve that needed a large damping, the next takes small steps
-    from_large = solve_pose(root.copy(), quats.copy(), *rest, np.array([1e3]))
-    assert from_large > 100 * from_floor
+    np.testing.assert_allclose(start2, start, atol=1e-6)
