@@ -220,7 +220,13 @@ def _validate_real(args) -> int:
         raise ValueError(f"{folder}: no such folder of C3D files")
     default = load_template(args.template).skeleton()
     fitted = {}
-    for summary in sorted(Path(args.fits).glob("*/fit.json")) if args.fits else []:
+    summaries = sorted(Path(args.fits).glob("*/fit.json")) if args.fits else []
+    if args.fits and not summaries:  # else every file would silently get the template
+        raise ValueError(
+            f"{args.fits}: no bonebench fit outputs here (folders holding fit.json and "
+            "fitted_template.toml, as bonebench fit --out writes them)"
+        )
+    for summary in summaries:
         skeleton = load_template(summary.parent / "fitted_template.toml").skeleton()
         for name in json.loads(summary.read_text())["recordings"]:
             fitted[name] = skeleton

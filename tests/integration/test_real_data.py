@@ -192,6 +192,18 @@ def test_cli_validates_each_file_with_the_fit_that_covers_it_and_the_template(tm
     assert compared[2].startswith(f"| {SMALL} | 0 | ")
 
 
+def test_a_fits_folder_without_fit_outputs_is_refused_by_name(tmp_path, capsys):
+    from bonebench.cli import main
+
+    (tmp_path / "c3d").mkdir()
+    (tmp_path / "fits").mkdir()
+    (tmp_path / "fits" / "01.toml").write_text("# a template, not a fit output\n")
+    code = main(["validate-real", "--folder", str(tmp_path / "c3d"),
+                 "--fits", str(tmp_path / "fits")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and f"{tmp_path / 'fits'}: no bonebench fit outputs here" in err
+
+
 def test_several_seeds_give_a_row_each_and_a_table_of_mean_and_range(tmp_path, capsys):
     from bonebench.cli import main
 
