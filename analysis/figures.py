@@ -189,8 +189,9 @@ def fig4(f, out: Path, validator) -> None:
 
 
 def pictures(f, out: Path, validator, main: dict) -> None:
-    """The best skeleton of each body beside the truth, and one tracked frame."""
-    from analysis.look import draw_frame_view, draw_skeletons
+    """The best skeleton of each body beside the truth, and one tracked frame: drawn, and
+    in the viewer's page with its still (when Chromium is installed)."""
+    from analysis.look import draw_frame_view, draw_skeletons, viewer_still
     from tracker.io.frame_view import FrameView
 
     for name, rs in main.items():
@@ -206,7 +207,8 @@ def pictures(f, out: Path, validator, main: dict) -> None:
                                 out / f"skeleton_{name}.png", labels=(who, GT))]  # fmt: skip
         view = FrameView.from_arrays(meta["view"], arrays)
         paths.append(draw_frame_view(view, out / f"tracked_{name}.png"))
-        f.files[f"pictures_{name}"] = paths
+        files, f.captions[f"viewer_{name}"] = viewer_still(view, out, name, who)
+        f.files[f"pictures_{name}"] = paths + files
 
 
 # ----- beyond the paper -----------------------------------------------------------------------

@@ -6,7 +6,9 @@ overlays two skeletons in Table II's reference pose. :func:`draw_tracked_frame` 
 the tracker made of one frame: the tracked bones over the observations it labelled and the
 ones it left unlabelled, in the style of :mod:`tracker.io.draw`. :func:`draw_frame_view`
 draws the same from a stored :class:`~tracker.io.frame_view.FrameView` (the runner tracks
-and stores it, the analysis draws it). Reads the body model; tracks nothing.
+and stores it, the analysis draws it); :func:`viewer_still` shows it in the viewer's page
+(:mod:`tracker.io.view`) and photographs that with headless Chromium. Reads the body
+model; tracks nothing.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from tracker.io.draw import _BONE, _GHOST, _MARKER, _bounds, draw_muscles, style
 from tracker.io.draw_skeletons import draw_skeletons, save_png
 from tracker.io.frame_view import FrameView, frame_view
 
-__all__ = ["draw_frame_view", "draw_skeletons", "draw_tracked_frame"]
+__all__ = ["draw_frame_view", "draw_skeletons", "draw_tracked_frame", "viewer_still"]
 
 _TRUE_BONE = {"color": "tab:green", "linestyle": "--", "linewidth": 1.5}
 
@@ -76,3 +78,30 @@ def draw_frame_view(view: FrameView, out: Path, *, dpi: int = 100) -> Path:
         f"{np.sum(~free)} of {len(pts)} observations labelled"
     )
     return save_png(fig, out, dpi)
+
+
+def viewer_still(view: FrameView, out: Path, name: str, who: str = "") -> tuple[list[Path], str]:
+    """The frame of ``view`` as ``bonebench view`` shows it: the page ``viewer_<name>.html``
+    and, when headless Chromium is installed, its still ``viewer_<name>.png`` (files, the
+    still first) and a caption, which says how to get the still when there is none."""
+    from tracker.io.view import ViewError, screenshot, write_frame_view
+
+    state = "tracked" if view.tracked else "not tracked yet"
+    about = f"{view.name}, frame {view.frame} ({state}{', ' + who if who else ''})"
+    page = write_frame_view(view, Path(out) / f"viewer_{name}.html", note=who)
+    try:
+        still = screenshot(page, Path(out) / f"viewer_{name}.png")
+    except ViewError as exc:
+        why = str(exc).removeprefix(f"{page}: ")
+        return [page], (
+            f"No still of the viewer page `{page.name}` ({about}): {why}. To get it, "
+            "install Chromium and redo this item "
+            '(`analysis.analyze.redo(root, "pictures")`).'
+        )
+    return [still, page], (
+        f"The viewer (`bonebench view`) on {about}, drawn by headless Chromium: markers "
+        "coloured by tracked identity, unlabelled ones grey, the bones with their muscle "
+        f"cylinders. The page itself, one frame to turn with the mouse: `{page.name}`; "
+        "for a whole recording, `bonebench track --save result.npz` and "
+        "`bonebench view result.npz`."
+    )

@@ -152,7 +152,10 @@ def _blocks(f) -> list[tuple]:
     for key in sorted(k for k in f.files if k.startswith("pictures_")):
         b.append(("h3", key[9:]))
         for p in f.files[key]:
-            b.append(("img", p.name, p.stem))
+            if p.suffix == ".png":  # the viewer's page is named in its caption
+                b.append(("img", p.name, p.stem))
+        if f"viewer_{key[9:]}" in f.captions:
+            b.append(("p", f.captions[f"viewer_{key[9:]}"]))
     b.append(("h2", "Software environment"))
     b.append(("p", _environment(f)))
     return b

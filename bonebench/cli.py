@@ -76,6 +76,10 @@ def _track(args) -> int:
     if args.save:
         from tracker.tracking.track import save_result
 
+        # what bonebench view needs to draw the skeleton: B, and the template's file
+        summary["parameters"] = template.parameter_dict(skeleton.parameters())
+        if Path(args.template).suffix and Path(args.template).is_file():
+            summary["template_path"] = str(Path(args.template).resolve())
         summary["saved"] = str(save_result(result, args.save, summary))
     for out in args.out or []:
         from tracker.io.export import write_bvh, write_labeled_c3d
@@ -89,6 +93,14 @@ def _track(args) -> int:
                 str(write_bvh(result, skeleton, out, rec.rate)))  # fmt: skip
 
     _print(summary, args.json)
+    return 0
+
+
+def _view(args) -> int:
+    from tracker.io.view import write_view
+
+    print(write_view(args.result, args.out, recording=args.recording,
+                     max_frames=args.max_frames))  # fmt: skip
     return 0
 
 
@@ -294,6 +306,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", action="append", default=None,
                    help="labeled.c3d (markers, joints) or motion.bvh; repeatable")  # fmt: skip
     p.set_defaults(func=_track)
+
+    p = sub.add_parser("view", help="a tracked recording as an HTML page that plays it in 3-D")
+    p.add_argument("result", help="a result of bonebench track --save (.npz)")
+    p.add_argument("--out", default=None, help="HTML path (default: RESULT with .html)")
+    p.add_argument("--recording", default=None,
+                   help="the recording, if it moved since tracking (default: the path the "
+                   "result names)")  # fmt: skip
+    p.add_argument("--max-frames", type=int, default=2000,
+                   help="embed at most this many frames; longer recordings are subsampled "
+                   "(default 2000)")  # fmt: skip
+    p.set_defaults(func=_view)
 
     p = sub.add_parser("bench", help="speed benchmarks (figures go into README)")
     p.add_argument(

@@ -60,6 +60,19 @@ def test_every_figure_table_and_report_file_is_written_and_not_empty(findings, s
     assert "<table>" in (out / "report.html").read_text()
 
 
+def test_the_report_shows_the_viewer_page_of_the_tracked_frame_and_its_still(findings, study_root):
+    from tracker.io.view import find_chromium
+
+    out = study_root / "report"
+    assert (out / "viewer_tiny.html").stat().st_size > 0
+    report = (out / "report.md").read_text()
+    assert "`viewer_tiny.html`" in report
+    if find_chromium() is None:
+        assert "apt-get install chromium" in report
+    else:
+        assert "(viewer_tiny.png)" in report and (out / "viewer_tiny.png").stat().st_size > 0
+
+
 def _measures(study_root):
     import json
 

@@ -57,6 +57,33 @@ def test_bonebench_track_writes_labeled_c3d_and_bvh(tmp_path, capsys):
     assert "x.fbx: --out writes .c3d" in capsys.readouterr().err
 
 
+def test_view_command_draws_a_saved_result_with_its_template_file_and_bone_parameters(
+    tmp_path, tiny, capsys
+):
+    import shutil
+
+    from tracker.body.template import TEMPLATE_DIR, load_template
+
+    take = save_recording(tiny, tmp_path / "take.npz")
+    template = shutil.copy(TEMPLATE_DIR / "tiny.toml", tmp_path / "mine.toml")
+    res = tmp_path / "res.npz"
+    assert main(["track", "--template", str(template), "--recording", str(take),
+                 "--save", str(res), "--json"]) == 0  # fmt: skip
+    saved = json.loads(str(np.load(res)["summary"]))
+    tpl = load_template("tiny")
+    assert saved["parameters"] == tpl.parameter_dict(tpl.default_parameters())
+    assert saved["template_path"] == str(template.resolve())
+    capsys.readouterr()
+    assert main(["view", str(res), "--out", str(tmp_path / "v.html"), "--max-frames", "50"]) == 0
+    assert capsys.readouterr().out.strip() == str(tmp_path / "v.html")
+    assert "Subsampled" in (tmp_path / "v.html").read_text()
+    moved = take.rename(tmp_path / "moved.npz")
+    assert main(["view", str(res)]) == 2
+    assert f"{take}: no such recording file" in capsys.readouterr().err
+    assert main(["view", str(res), "--recording", str(moved)]) == 0
+    assert (tmp_path / "res.html").is_file()
+
+
 def test_simulate_command_writes_the_dataset(tmp_path):
     assert main(["simulate", "--dataset", "tiny", "--out", str(tmp_path), "--quiet"]) == 0
     files = sorted((tmp_path / "tiny").glob("*.npz"))

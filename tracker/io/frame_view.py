@@ -19,7 +19,9 @@ _BONES = ("start", "end", "widths")
 @dataclass(frozen=True)
 class FrameView:
     """Frame ``frame`` of ``n_frames`` of recording ``name``; ``bones`` and ``truth`` are
-    (start, end, widths) or None (not tracked yet, no known true pose)."""
+    (start, end, widths) or None (not tracked yet, no known true pose); ``identities`` the
+    marker id the tracker gave each observation (-1 unlabelled; None in data stored before
+    they were kept)."""
 
     name: str
     n_frames: int
@@ -31,6 +33,7 @@ class FrameView:
     tracked: bool
     bones: tuple | None
     truth: tuple | None
+    identities: np.ndarray | None = None  # (k,)
 
     def as_arrays(self) -> tuple[dict, dict[str, np.ndarray]]:
         """(meta, arrays) to store; :meth:`from_arrays` reads them back exactly."""
@@ -38,6 +41,8 @@ class FrameView:
                 "rate": self.rate, "start_frame": self.start_frame, "tracked": self.tracked,
                 "bones": self.bones is not None, "truth": self.truth is not None}  # fmt: skip
         arrays = {"points": self.points, "free": self.free}
+        if self.identities is not None:
+            arrays["identities"] = self.identities
         for key in ("bones", "truth"):
             for part, a in zip(_BONES, getattr(self, key) or (), strict=False):
                 arrays[f"{key}_{part}"] = a
@@ -49,7 +54,7 @@ class FrameView:
                  for k in ("bones", "truth")}  # fmt: skip
         return cls(meta["name"], meta["n_frames"], meta["frame"], meta["rate"],
                    meta["start_frame"], arrays["points"], arrays["free"], meta["tracked"],
-                   **parts)  # fmt: skip
+                   **parts, identities=arrays.get("identities"))  # fmt: skip
 
 
 def frame_view(recording, result, frame: int, skeleton) -> FrameView:
@@ -69,4 +74,4 @@ def frame_view(recording, result, frame: int, skeleton) -> FrameView:
         bones = (b.start, b.end, skeleton.widths)
     return FrameView(name, n, t, float(recording.rate), int(result.start_frame),
                      recording.frame(t), ids < 0, tracked, bones,
-                     _true_bones(recording.truth, t))  # fmt: skip
+                     _true_bones(recording.truth, t), ids)  # fmt: skip
