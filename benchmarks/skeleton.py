@@ -35,7 +35,10 @@ class SkeletonBenchmark(Benchmark):
     true template). ``scale`` multiplies the template's lengths and widths first, so that
     the search box is centred on the subject's size; ``start_at`` fixes the start frame of
     every recording (default: each recording's manual start, else 0); ``log_scale`` puts the
-    search box on a log scale (the name gains ``-log``)."""
+    search box on a log scale (the name gains ``-log``). ``markerset`` (a built-in name such
+    as ``dense`` or a marker-set file, ``docs/markersets.md``) tells the tracker which
+    markers sit on which segment; a simulated dataset is then simulated with that set (the
+    name gains ``-<set>``)."""
 
     # 2: the tracker restarts when it holds too few observations (issue 6); 3: gated
     # assignment, the half-turned fit and (at restarts) the held pose among the start fits;
@@ -59,11 +62,13 @@ class SkeletonBenchmark(Benchmark):
         scale: float = 1.0,
         start_at: int | None = None,
         log_scale: bool = False,
+        markerset: str | None = None,
     ):
         if objective not in ("eq4", "eq3"):
             raise ValueError(f"objective must be 'eq4' or 'eq3', got {objective!r}")
         self.dataset, self.objective, self.profile, self.seed = dataset, objective, profile, seed
-        self.recordings = self._recordings(dataset, profile, seed, recordings)
+        self.markerset_name = markerset
+        self.recordings = self._recordings(dataset, profile, seed, recordings, markerset)
         truth = self.recordings[0].truth
         name = template or (truth.template if truth is not None else None)
         if name is None and dataset in DATASETS:
@@ -75,6 +80,11 @@ class SkeletonBenchmark(Benchmark):
             from tracker.body.template_file import scale_template
 
             self.template = scale_template(self.template, scale)
+        self.markerset = None
+        if markerset is not None:
+            from tracker.body.markerset import load_markerset
+
+            self.markerset = load_markerset(markerset, self.template)
         self.scale, self.start_frame, self.start_at = scale, start_frame, start_at
         self.log_scale = bool(log_scale)
         if start_frame and start_at is not None:
@@ -85,16 +95,18 @@ class SkeletonBenchmark(Benchmark):
                     raise ValueError(f"{r.name}: start frame {start_at} outside "
                                      f"0..{r.n_frames - 1}")  # fmt: skip
         self.name = (f"skeleton-{dataset}-{objective}" + ("-start" if start_frame else "")
-                     + ("-log" if self.log_scale else ""))  # fmt: skip
+                     + ("-log" if self.log_scale else "")
+                     + (f"-{self.markerset.name}" if self.markerset else ""))  # fmt: skip
         self._by_name = {r.name: r for r in self.recordings}
 
     @staticmethod
-    def _recordings(dataset, profile, seed, recordings) -> list[Recording]:
+    def _recordings(dataset, profile, seed, recordings, markerset=None) -> list[Recording]:
         if recordings is None:
             if dataset not in DATASETS:
                 raise ValueError(f"unknown dataset {dataset!r}; known: {', '.join(DATASETS)}")
             n = PROFILES[profile].recordings[dataset]
-            return [simulate_recording(dataset, i, profile, seed) for i in range(n)]
+            return [simulate_recording(dataset, i, profile, seed, markerset=markerset)
+                    for i in range(n)]  # fmt: skip
         if isinstance(recordings, str | Path):
             folder = Path(recordings)
             files = (
@@ -142,9 +154,8 @@ class SkeletonBenchmark(Benchmark):
         except ValueError as exc:
             raise ConfigurationError(f"{self.name}: {exc}") from None
         rec = self._by_name[instance]
-        result = track(
-            rec, skeleton, start_frame=self._start(values, rec), objective=self.objective
-        )
+        result = track(rec, skeleton, start_frame=self._start(values, rec),
+                       objective=self.objective, markerset=self.markerset)  # fmt: skip
         info = {
             **{f"mean_{k}": v for k, v in result.components.items()},
             "frames": result.frames_tracked,

@@ -21,6 +21,8 @@ def _simulate(args) -> int:
     from tracker.synthetic.simulate import DATASETS, simulate_dataset
 
     names = list(DATASETS) if args.dataset == "all" else [args.dataset]
+    if args.markerset and args.dataset == "all":  # the bodies whose template the set fits
+        names = [n for n in names if _fits_markerset(args.markerset, DATASETS[n].template)]
     switched_off = [a for a in ARTIFACT_SWITCHES if getattr(args, f"no_{a}")]
     for name in names:
         paths = simulate_dataset(
@@ -30,9 +32,59 @@ def _simulate(args) -> int:
             seed=args.seed,
             artifacts=ARTIFACTS.without(*switched_off),
             progress=not args.quiet,
+            markerset=args.markerset,
         )
         if not args.quiet:
             print(f"{name}: {len(paths)} recordings in {paths[0].parent}")
+    return 0
+
+
+def _fits_markerset(markerset: str, template: str) -> bool:
+    from bonebench.errors import TemplateError
+    from tracker.body.markerset import load_markerset
+    from tracker.body.template import load_template
+
+    try:
+        load_markerset(markerset, load_template(template))
+    except TemplateError as exc:
+        if "is not in template" in str(exc):
+            return False
+        raise
+    return True
+
+
+def _markerset(args) -> int:
+    from tracker.body.markerset import write_markerset
+    from tracker.body.template import load_template
+    from tracker.io.recording import read_recording
+    from tracker.tracking.derive_markerset import MIN_AGREEMENT, derive_markerset
+
+    template = load_template(args.template)
+    rec = read_recording(args.source)
+    skeleton = template.skeleton(_read_params(args.params, template)) if args.params else (
+        template.skeleton())  # fmt: skip
+    name = args.name or Path(args.source).stem
+    derived = derive_markerset(rec, skeleton, name=name)
+    mset = derived.markerset
+    out = Path(args.out or f"{name}_markerset.toml")
+    lines = [
+        f"derived by bonebench markerset from {args.source} with template {template.name}",
+        "(each marker on the segment most of its points lie on in the tracked poses)",
+    ]
+    for m in derived.doubtful:
+        lines.append(f"check {m}: only {100 * derived.agreement[m]:.0f}% of its points chose "
+                     f"{mset.segment_of()[m]}")  # fmt: skip
+    for m in derived.unplaced:
+        lines.append(f"{m}: never seen in a tracked frame, left out")
+    write_markerset(mset, out, comment="\n".join(lines))
+    counts = mset.counts(template)
+    print(f"{out}: {mset.n_markers} markers on {int((counts > 0).sum())} of "
+          f"{template.n_segments} segments")  # fmt: skip
+    for m in derived.doubtful:
+        print(f"warning: {m}: only {100 * derived.agreement[m]:.0f}% of its points lie on "
+              f"{mset.segment_of()[m]} (below {100 * MIN_AGREEMENT:.0f}%): check it")  # fmt: skip
+    for m in derived.unplaced:
+        print(f"warning: {m}: never seen in a tracked frame; left out")
     return 0
 
 
@@ -71,7 +123,13 @@ def _track(args) -> int:
         skeleton = template.skeleton(_read_params(args.params, template))
     else:
         skeleton = template.skeleton()
-    result = track(rec, skeleton, start_frame=args.start_frame, objective=args.objective)
+    markerset = None
+    if args.markerset:
+        from tracker.body.markerset import load_markerset
+
+        markerset = load_markerset(args.markerset, template)
+    result = track(rec, skeleton, start_frame=args.start_frame, objective=args.objective,
+                   markerset=markerset)  # fmt: skip
     summary = {"recording": str(args.recording), "template": template.name, **result.summary()}
     if args.save:
         from tracker.tracking.track import save_result
@@ -129,8 +187,10 @@ def _read_params(path, template):
 def _bench(args) -> int:
     takes = {"tracker": {"body", "profile", "skeletons", "study"},
              "landscape": {"body", "profile", "dirs", "seed", "oracle"},
+             "labeling": {"body", "markerset", "untold"},
              "scaling": {"plot"}}  # fmt: skip
-    given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "seed", "oracle", "plot")
+    given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "seed", "oracle", "plot",
+                         "markerset", "untold")
              if getattr(args, k) not in (None, False)}  # fmt: skip
     wrong = sorted(given - takes.get(args.what, set()))
     if wrong:
@@ -157,6 +217,8 @@ def _bench(args) -> int:
         from experiments.bench_tracker import run_benchmark
     options = {"bodies": bodies, "profile": args.profile, "n_box": args.skeletons,
                "study": args.study}  # fmt: skip
+    if args.what == "labeling":
+        options = {"body": bodies, "markerset": args.markerset, "told": not args.untold}
     options = {k: v for k, v in options.items() if v is not None}
     _print(run_benchmark(args.what, **options), args.json)
     return 0
@@ -200,7 +262,7 @@ def _fit(args) -> int:
         args.template, args.recordings, args.out, optimizer=args.optimizer,
         budget_frames=args.budget_frames, seed=args.seed, start_frame=start,
         height=args.height, scale=args.scale, objective=args.objective,
-        scheduler=args.scheduler, progress=not args.quiet,
+        scheduler=args.scheduler, progress=not args.quiet, markerset=args.markerset,
     )  # fmt: skip
     for name in o.fitted:
         print(
@@ -282,9 +344,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
     p.add_argument("--out", default="results/recordings", help="output folder")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--markerset", default=None,
+                   help="the markers to put on the humans: standard (the template's), dense, "
+                   "lowerbody or a marker-set file")  # fmt: skip
     for flag in ARTIFACT_SWITCHES:
         p.add_argument(f"--no-{flag.replace('_', '-')}", action="store_true", help=f"no {flag}")
     p.set_defaults(func=_simulate)
+
+    p = sub.add_parser("markerset", help="derive a marker-set file from one labeled trial")
+    p.add_argument("--from", dest="source", required=True, help="a labeled .c3d (or .npz)")
+    p.add_argument("--template", required=True, help="built-in name or template file")
+    p.add_argument("--params", default=None, help="JSON file of bone parameters to track with")
+    p.add_argument("--name", default=None, help="the set's name (default: the file's)")
+    p.add_argument("--out", default=None, help="output .toml (default <name>_markerset.toml)")
+    p.set_defaults(func=_markerset)
 
     p = sub.add_parser("show", help="draw one frame of a recording as a PNG")
     p.add_argument("recording", help=".npz or .c3d file")
@@ -301,6 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--recording", required=True, help=".npz or .c3d file")
     p.add_argument("--start-frame", type=int, default=None, help="default: manual, else 0")
     p.add_argument("--objective", choices=["eq4", "eq3"], default="eq4")
+    p.add_argument("--markerset", default=None,
+                   help="which markers sit on which segment (a marker-set file or built-in "
+                   "name; default: the template's counts)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--save", default=None, help="write the result (.npz)")
     p.add_argument("--out", action="append", default=None,
@@ -351,6 +427,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--oracle", action="store_true",
                    help="landscape: the same points tracked with the true association too "
                    "(the floor)")  # fmt: skip
+    p.add_argument("--markerset", default=None,
+                   help="labeling: simulate with this marker set (dense, lowerbody or a "
+                   "file) and track told it")  # fmt: skip
+    p.add_argument("--untold", action="store_true",
+                   help="labeling: track a --markerset's recordings with the template's "
+                   "counts, not told the set")  # fmt: skip
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("run", help="run a study (resumes; local pool or a Dask cluster)")
@@ -386,6 +468,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scale", type=float, default=None, help="or by this factor")
     p.add_argument("--objective", choices=["eq4", "eq3"], default="eq4")
+    p.add_argument("--markerset", default=None,
+                   help="your marker-set file (which markers sit on which segment; "
+                   "bonebench markerset derives one from a labeled trial)")  # fmt: skip
     p.add_argument("--out", default="results/fit", help="output folder (default results/fit)")
     p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -241,15 +241,18 @@ def bench_loss(n_random: int = 500) -> dict:
     return {**out, **_machine()}
 
 
-def _labeling_row(job: tuple[str, int, int]) -> dict:
+def _labeling_row(job: tuple) -> dict:
+    from tracker.body.markerset import load_markerset
     from tracker.io.export import marker_segments
     from tracker.synthetic.simulate import simulate_recording
+    from tracker.tracking.evaluate import labeled_share
     from tracker.tracking.track import track
 
-    ds, index, seed = job
-    rec = simulate_recording(ds, index, "default", seed)
+    ds, index, seed, markerset, told = job
+    rec = simulate_recording(ds, index, "default", seed, markerset=markerset)
     skeleton = rec.truth.skeleton()
-    res = track(rec, skeleton)
+    mset = load_markerset(markerset, skeleton.template) if told and markerset else None
+    res = track(rec, skeleton, markerset=mset)
     # the labeled output's names: is a marker named for the segment it is on?
     segment = marker_segments(rec, res, skeleton)
     first = rec.offsets[res.start_frame]
@@ -261,21 +264,35 @@ def _labeling_row(job: tuple[str, int, int]) -> dict:
         "root_within_5cm": res.truth["root_within_5cm"],
         "restarts": res.reinitializations,
         "named_right": float(np.mean(named == rec.truth.marker_segment[labels[on_marker]])),
+        "labeled": labeled_share(labels, ids),
     }
 
 
-def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float = 0.99) -> dict:
+def bench_labeling(
+    seeds=(0, 1, 2),
+    accuracy_bar: float = 0.98,
+    root_bar: float = 0.99,
+    markerset: str | None = None,
+    told: bool = True,
+    body=None,
+) -> dict:
     """How well the ground-truth skeleton tracks the default recordings (manual start,
     default artifacts) of several simulation seeds, against issue 3's bars (labeling
     accuracy, root within 5 cm), not only seed 0's twelve that the tests check: tracker
     changes move single misses from one recording to another, so judge them on many.
     Also the share of labeled marker observations the labeled output names for their true
-    segment (``named_right``). Runs on every core; the figures do not depend on it."""
+    segment (``named_right``) and the share of marker observations labeled (``labeled``).
+    ``markerset`` simulates the recordings with that set of markers (``dense``,
+    ``lowerbody``, a file) and tracks them told the set (``told``) or not. ``body``: the
+    bodies (default all three; a human set fits the humans only). Runs on every core; the
+    figures do not depend on it."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    bodies = ("sheep", "female", "male")
-    jobs = [(ds, i, s) for ds in bodies for s in seeds for i in range(4)]
+    bodies = tuple(body) if body else ("sheep", "female", "male")
+    if markerset and not body:
+        bodies = ("female", "male")  # the built-in sets are the human templates'
+    jobs = [(ds, i, s, markerset, told) for ds in bodies for s in seeds for i in range(4)]
     spawn = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(os.cpu_count(), mp_context=spawn) as ex:
         rows = dict(zip(jobs, ex.map(_labeling_row, jobs), strict=True))
@@ -284,9 +301,11 @@ def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float 
         "profile": "default",
         "seeds": list(seeds),
         "bars": {"accuracy": accuracy_bar, "root_within_5cm": root_bar},
+        "markerset": markerset or "standard",
+        "told_the_markerset": bool(told and markerset),
     }
     for ds in bodies:
-        mine = {(s, i): r for (d, i, s), r in sorted(rows.items()) if d == ds}
+        mine = {(s, i): r for (d, i, s, *_), r in sorted(rows.items()) if d == ds}
         acc = np.array([r["accuracy"] for r in mine.values()])
         out[f"{ds}_accuracy_mean"] = round(float(acc.mean()), 4)
         out[f"{ds}_accuracy_min"] = round(float(acc.min()), 4)
@@ -297,6 +316,9 @@ def bench_labeling(seeds=(0, 1, 2), accuracy_bar: float = 0.98, root_bar: float 
         named = np.array([r["named_right"] for r in mine.values()])
         out[f"{ds}_named_right_mean"] = round(float(named.mean()), 4)
         out[f"{ds}_named_right_min"] = round(float(named.min()), 4)
+        labeled = np.array([r["labeled"] for r in mine.values()])
+        out[f"{ds}_labeled_mean"] = round(float(labeled.mean()), 4)
+        out[f"{ds}_labeled_min"] = round(float(labeled.min()), 4)
         out[f"{ds}_misses"] = [
             f"seed {s} recording {i}: accuracy {r['accuracy']:.4f}, root {r['root_within_5cm']:.4f}"
             for (s, i), r in sorted(mine.items())

@@ -113,9 +113,11 @@ def fit(
     objective: str = "eq4",
     scheduler: str | None = None,
     progress: bool = True,
+    markerset: str | None = None,
 ) -> FitOutcome:
     """Fit ``template`` to ``recordings`` and write the results into ``out``. Running the
-    same call again resumes an interrupted fit (or, with a larger budget, continues it)."""
+    same call again resumes an interrupted fit (or, with a larger budget, continues it).
+    ``markerset``: the lab's marker-set file (which markers sit on which segment)."""
     from benchmarks import SkeletonBenchmark
     from runner import run_study
     from runner.study import RunSpec, Study
@@ -137,6 +139,9 @@ def fit(
     auto = start_frame == "auto"
     start_at = None if start_frame in (None, "auto") else int(start_frame)
     options = {"recordings": paths, "template": ref, "scale": factor, "start_at": start_at}
+    if markerset is not None:
+        is_file = Path(markerset).is_file()
+        options["markerset"] = str(Path(markerset).resolve()) if is_file else markerset
     try:  # read and check everything here, before any run starts
         bench = SkeletonBenchmark("own", objective=objective, start_frame=auto, **options)
     except ValueError as exc:
@@ -225,10 +230,10 @@ def _finish(bench, result: dict, config: dict, validated: dict, out: Path, folde
     for rec in bench.recordings:
         start = config.get(bench.start_parameter(rec.name), bench.start_at)
         outcome.start_frames[rec.name] = int(start or 0)
+        how = {"objective": bench.objective, "markerset": bench.markerset}
         outcome.start[rec.name] = track(rec, start_sk, start_frame=bench.start_at,
-                                        objective=bench.objective).summary()  # fmt: skip
-        outcome.fitted[rec.name] = track(rec, fitted_sk, start_frame=start,
-                                         objective=bench.objective).summary()  # fmt: skip
+                                        **how).summary()  # fmt: skip
+        outcome.fitted[rec.name] = track(rec, fitted_sk, start_frame=start, **how).summary()
     name = f"{tpl.name}_fitted"
     describe = (f"{tpl.name} fitted by bonebench fit ({result['trials']} trials, "
                 f"{result['spent']:.0f} frames) to: {', '.join(outcome.fitted)}")  # fmt: skip
@@ -248,6 +253,7 @@ def _finish(bench, result: dict, config: dict, validated: dict, out: Path, folde
     files["summary"] = out / "fit.json"
     files["summary"].write_text(json.dumps({
         "template": tpl.name, "scale": bench.scale, "objective": bench.objective,
+        "markerset": bench.markerset_name,
         "recordings": {r.name: r.meta.get("source") for r in bench.recordings},
         "config": config, "start_frames": outcome.start_frames, "validated": validated,
         "start_loss": outcome.start_loss, "fitted_loss": outcome.fitted_loss,

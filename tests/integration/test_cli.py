@@ -120,3 +120,38 @@ def test_bench_landscape_with_the_oracle_reports_both_landscapes(capsys):
     # the same points, tracked twice: only the losses differ
     assert [p["joint_cm"] for p in tracker["points"]] == [p["joint_cm"] for p in oracle["points"]]
     assert tracker["points"][0]["terms"] != oracle["points"][0]["terms"]
+
+
+def test_a_marker_set_derived_from_a_labeled_trial_tracks_a_take_of_that_set(tmp_path, capsys):
+    """A lab's workflow: one labeled trial of its (dense) set -> a marker-set file ->
+    tracking another take told that set."""
+    trial = save_recording(simulate_recording("male", 0, "small", 0, markerset="dense"),
+                           tmp_path / "trial.npz")  # fmt: skip
+    take = save_recording(simulate_recording("male", 1, "small", 0, markerset="dense"),
+                          tmp_path / "take.npz")  # fmt: skip
+    out = tmp_path / "lab.toml"
+    assert main(["markerset", "--from", str(trial), "--template", "human_male",
+                 "--out", str(out)]) == 0  # fmt: skip
+    assert "56 markers" in capsys.readouterr().out
+    code = main(["track", "--template", "human_male", "--ground-truth", "--recording", str(take),
+                 "--markerset", str(out), "--json"])  # fmt: skip
+    assert code == 0
+    assert json.loads(capsys.readouterr().out)["labeling_accuracy"] > 0.95
+
+
+def test_simulate_all_with_a_human_marker_set_writes_the_humans_only(tmp_path):
+    assert main(["simulate", "--profile", "small", "--markerset", "lowerbody", "--out",
+                 str(tmp_path), "--quiet"]) == 0  # fmt: skip
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["female", "male"]
+    rec = load_recording(tmp_path / "male" / "male_00.npz")
+    assert rec.meta["markerset"] == "lowerbody" and len(rec.truth.marker_names) == 31
+
+
+def test_a_bad_marker_set_file_is_one_message_naming_it(tmp_path, tiny, capsys):
+    path = save_recording(tiny, tmp_path / "tiny.npz")
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[segments]\nnot_a_segment = ["A"]\n')
+    code = main(["track", "--template", "tiny", "--recording", str(path), "--markerset", str(bad)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "not_a_segment" in err and len(err.strip().splitlines()) == 1

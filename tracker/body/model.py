@@ -6,13 +6,21 @@ Built once per skeleton; the tracker never walks Python objects inside its frame
 from __future__ import annotations
 
 from collections import namedtuple
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from tracker.body.template import Skeleton
 
-__all__ = ["SkeletonArrays"]
+__all__ = ["SkeletonArrays", "marker_limit"]
+
+
+def marker_limit(counts: np.ndarray) -> np.ndarray:
+    """Per segment, the most markers it holds at once for ``counts`` markers put on it: one
+    more (a marker found again while its old slot still counts as seen), 0 for none."""
+    counts = np.asarray(counts, dtype=np.int64)
+    return np.where(counts > 0, counts + 1, 0).astype(np.int64)
+
 
 _FIELDS = (
     "parent",
@@ -23,7 +31,7 @@ _FIELDS = (
     "body_parent",
     "anc",
     "limits",
-    "markers",
+    "marker_limit",
 )
 KernelSkeleton = namedtuple("KernelSkeleton", _FIELDS)
 
@@ -33,7 +41,10 @@ class SkeletonArrays:
     """Per segment: ``parent``, ``body``, ``bones`` (rest direction x length), ``widths``.
     Per body: ``body_seg`` (its segment, -1 for the root), ``body_parent`` (-1 for the root),
     ``anc`` (the body and its ancestors up to the root, padded with -1) and ``limits``
-    (3, 2) in radians. ``markers`` is the template's marker count per segment."""
+    (3, 2) in radians. ``marker_limit`` is the most markers a segment holds at once: one more
+    than the template's count (a marker re-found while its old slot still counts), 0 for a
+    segment that carries none; the tracker raises it to what the data or a marker set say
+    (:meth:`with_marker_limit`)."""
 
     parent: np.ndarray
     body: np.ndarray
@@ -43,11 +54,15 @@ class SkeletonArrays:
     body_parent: np.ndarray
     anc: np.ndarray
     limits: np.ndarray
-    markers: np.ndarray  # per segment: how many markers the template says it carries
+    marker_limit: np.ndarray  # per segment: the most markers it holds at once (0: none)
 
     def for_kernels(self) -> KernelSkeleton:
         """The same arrays as a namedtuple, which compiled kernels take as one argument."""
         return KernelSkeleton(*(getattr(self, f) for f in _FIELDS))
+
+    def with_marker_limit(self, limit: np.ndarray) -> SkeletonArrays:
+        """The same skeleton with another per-segment marker limit."""
+        return replace(self, marker_limit=np.ascontiguousarray(limit, dtype=np.int64))
 
     @property
     def n_bodies(self) -> int:
@@ -94,5 +109,5 @@ class SkeletonArrays:
             body_parent=body_parent,
             anc=anc,
             limits=limits,
-            markers=tpl.marker_counts.astype(np.int64),
+            marker_limit=marker_limit(tpl.marker_counts),
         )

@@ -3,7 +3,7 @@
 import numpy as np
 from numba import njit
 
-from tracker.kernels.geometry import best_surface, closest_on_bone
+from tracker.kernels.geometry import best_marked_surface, closest_on_bone
 from tracker.kernels.kinematics import apply_increment, forward_kinematics, joint_centre
 from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
 from tracker.kernels.solve import limit_cost, tree_cholesky_solve
@@ -27,7 +27,7 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
     for i in range(obs.shape[0]):
         if not use[i]:
             continue
-        s, _ = best_surface(obs[i], start, end, widths)
+        s, _ = best_marked_surface(obs[i], start, end, widths, sk.marker_limit)
         d = closest_on_bone(obs[i], start[s], end[s], q)
         r = d - widths[s]
         cost += weight * scale * scale * np.log1p((r / scale) ** 2)

@@ -6,7 +6,7 @@ from numba import njit
 
 from tracker.kernels.assign import gated_pairs
 from tracker.kernels.clock import lap, ticks
-from tracker.kernels.geometry import best_surface, bone_distances, cylinder_error
+from tracker.kernels.geometry import best_marked_surface, bone_distances, cylinder_error
 from tracker.kernels.kinematics import forward_kinematics, marker_positions
 from tracker.kernels.markers import CONFIRMED, adopt_true_markers, update_markers
 from tracker.kernels.pose import refit_pose, solve_pose
@@ -133,7 +133,7 @@ def finish_frame(
         near = 0
         for i in range(obs.shape[0]):
             if free[i]:
-                _, err = best_surface(obs[i], start, end, sk.widths)
+                _, err = best_marked_surface(obs[i], start, end, sk.widths, sk.marker_limit)
                 if err < cfg.refit_reach:
                     near += 1
                 else:
@@ -161,13 +161,16 @@ def finish_frame(
             cover_segments(dist[pair_obs[n]], mk.seg[k], sk.widths, cfg.surface_tolerance, t,
                            covered_at)  # fmt: skip
     covered = 0
+    marked = 0  # COV counts the segments that carry markers (a marker set may leave some)
     for s in range(ns):
-        if covered_at[s] > t - cfg.memory:
-            covered += 1
+        if sk.marker_limit[s] > 0:
+            marked += 1
+            if covered_at[s] > t - cfg.memory:
+                covered += 1
     terms[t, 0] = min(fhat, cfg.fhat_cap)
     terms[t, 1] = cylinder_error(dist, sk.widths, cfg.cy_cap)
     terms[t, 2] = 1.0 - labeled / obs.shape[0] if obs.shape[0] else 0.0
-    terms[t, 3] = 1.0 - covered / ns
+    terms[t, 3] = 1.0 - covered / marked if marked else 0.0
     lap(clock, 5, tick)
     return pair_mk.shape[0]
 

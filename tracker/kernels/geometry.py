@@ -94,12 +94,16 @@ def cylinder_error(dist, widths, cap):
 
 
 @njit(cache=True)
-def nearest_surface(dist_row, widths):
-    """:func:`best_surface` from one observation's row of :func:`bone_distances`: the
-    segment whose cylinder surface lies nearest, and that distance |d - W|."""
+def nearest_marked_surface(dist_row, widths, limit):
+    """From one observation's row of :func:`bone_distances`: the segment whose cylinder
+    surface lies nearest, and that distance |d - W|, among the segments that carry markers
+    (``limit`` > 0, :attr:`~tracker.body.model.SkeletonArrays.marker_limit`): a point is
+    never put on a segment that its marker set leaves unmarked."""
     best = 1e300
     best_s = -1
     for s in range(dist_row.shape[0]):
+        if limit[s] == 0:
+            continue
         e = abs(dist_row[s] - widths[s])
         if e < best:
             best = e
@@ -108,17 +112,26 @@ def nearest_surface(dist_row, widths):
 
 
 @njit(cache=True)
-def best_surface(z, start, end, widths):
-    """Segment whose cylinder surface lies closest to z, and that distance |d - W|."""
+def best_marked_surface(z, start, end, widths, limit):
+    """Segment whose cylinder surface lies closest to z, and that distance |d - W|, among
+    the segments that carry markers (``limit`` > 0)."""
     q = np.empty(3)
     best = 1e300
     best_s = -1
     for s in range(start.shape[0]):
+        if limit[s] == 0:
+            continue
         e = abs(closest_on_bone(z, start[s], end[s], q) - widths[s])
         if e < best:
             best = e
             best_s = s
     return best_s, best
+
+
+@njit(cache=True)
+def best_surface(z, start, end, widths):
+    """:func:`best_marked_surface` over every segment."""
+    return best_marked_surface(z, start, end, widths, np.ones(start.shape[0], dtype=np.int64))
 
 
 @njit(cache=True)

@@ -6,7 +6,7 @@ from numba import njit
 from tracker.kernels.geometry import (
     closest_on_bone,
     joint_distance,
-    nearest_surface,
+    nearest_marked_surface,
 )
 from tracker.kernels.kinematics import marker_positions, to_local
 
@@ -58,7 +58,8 @@ def moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
     nothing; a marker rigid in it keeps its distance to the joint the two bones share,
     though, while it turns in s's frame (a functional test, as for joint centres). That
     neighbour is tried first, across the joint nearer the marker, and the marker takes its
-    position in that bone's frame as it is; the skin pull then brings the bone to it."""
+    position in that bone's frame as it is; the skin pull then brings the bone to it.
+    A segment that carries no markers (its marker set says so) takes none."""
     parent, body, bones, widths = sk.parent, sk.body, sk.bones, sk.widths
     mk_off, mk_nb, mk_nb_off, mk_nb_dist = mk.off, mk.nb, mk.nb_off, mk.nb_dist
     rate, rigid_ratio, rigid_frames = cfg.offset_rate, cfg.rigid_ratio, cfg.rigid_frames
@@ -72,6 +73,7 @@ def moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
         for c in range(parent.shape[0]):  # an unseen bone across the nearer joint
             if (
                 seen[c] == 0
+                and sk.marker_limit[c] > 0
                 and body[c] != body[s]
                 and ((parent[c] == s and u >= 0.5) or (c == parent[s] and u < 0.5))
             ):
@@ -89,7 +91,7 @@ def moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
             return False
         q = np.empty(3)  # the bone across the nearer joint that turns against s
         for c in range(parent.shape[0]):
-            if (c == parent[s] or parent[c] == s) and body[c] != body[s]:
+            if (c == parent[s] or parent[c] == s) and body[c] != body[s] and sk.marker_limit[c] > 0:
                 e = abs(closest_on_bone(z, start[c], end[c], q) - widths[c])
                 if e < best:
                     best, nb = e, c
@@ -173,7 +175,7 @@ def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
     (:func:`~tracker.kernels.geometry.bone_distances`). With ``cfg.oracle`` the segments
     are the true ones: offsets follow the skin, and nothing else changes here
     (:func:`adopt_true_markers`)."""
-    body, bones, widths, seg_markers = sk.body, sk.bones, sk.widths, sk.markers
+    body, bones, widths, seg_limit = sk.body, sk.bones, sk.widths, sk.marker_limit
     start, end, rot, pred = buf.start, buf.end, buf.rot, buf.pred
     mk_seg, mk_off, mk_state, mk_hits, mk_last = mk.seg, mk.off, mk.state, mk.hits, mk.last
     mk_alt, mk_alt_n, mk_id, mk_anchor, mk_nb = mk.alt, mk.alt_n, mk.ids, mk.anchor, mk.nb
@@ -222,7 +224,7 @@ def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
             mk_state[k] = CONFIRMED
         if cfg.oracle:
             continue
-        best, err = nearest_surface(dist[i], widths)
+        best, err = nearest_marked_surface(dist[i], widths, seg_limit)
         own = abs(dist[i, s] - widths[s])
         if best != s and own - err > switch_margin:
             if mk_alt[k] == best:
@@ -275,16 +277,17 @@ def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
                         break
         if not clear:
             continue
-        s, err = nearest_surface(dist[i], widths)
+        s, err = nearest_marked_surface(dist[i], widths, seg_limit)
         if err > surface_tolerance:
             continue
-        # a segment takes at most one marker more than the template puts on it (counting
-        # markers seen lately): the rest are reflections and ghosts
+        # a segment takes at most its limit of markers (counting markers seen lately: one
+        # more than it carries, SkeletonArrays.marker_limit): the rest are reflections
+        # and ghosts
         on_segment = 0
         for k in range(mk_seg.shape[0]):
             if mk_seg[k] == s and mk_last[k] > t - recycle_after:
                 on_segment += 1
-        if on_segment > seg_markers[s]:
+        if on_segment >= seg_limit[s]:
             continue
         slot = _free_slot(mk_state, mk_last, t, recycle_after)
         if slot < 0:

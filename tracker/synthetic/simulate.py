@@ -105,9 +105,15 @@ def simulate_recording(
     seed: int = 0,
     artifacts: Artifacts = ARTIFACTS,
     duration: float | None = None,
+    markerset=None,
 ) -> Recording:
-    """Recording ``index`` of ``dataset`` at ``profile`` size, deterministic for ``seed``."""
+    """Recording ``index`` of ``dataset`` at ``profile`` size, deterministic for ``seed``.
+
+    ``markerset`` (a built-in name such as ``dense`` or ``lowerbody``, a file, or a
+    :class:`~tracker.body.markerset.MarkerSet`) puts that set's markers on the subject
+    instead of the template's counts; the motion is the same for every set."""
     ds = DATASETS[dataset] if isinstance(dataset, str) else dataset
+    mset = _markerset(markerset, ds)
     prof = PROFILES[profile]
     rng = _rng(seed, ds.name, profile, index)
     if duration is None:
@@ -117,7 +123,7 @@ def simulate_recording(
     skeleton = subject_skeleton(ds, seed)
     corner = rng.uniform(*prof.corner) if ds.motion == "quadruped" else 0.0
     motion = simulate_motion(skeleton, ds.motion, n_t, ds.rate, ds.volume, rng, corner)
-    layout = place_markers(skeleton.template, rng)
+    layout = place_markers(skeleton.template, rng, mset)
     true_pos, normal, bones = marker_trajectories(skeleton, motion, layout, artifacts, ds.rate, rng)
 
     n_m = len(layout.names)
@@ -169,7 +175,22 @@ def simulate_recording(
         "behaviour": [list(b) for b in motion.behaviour],
         "visible_share": float(seen.mean()),
     }
+    if mset is not None:
+        meta["markerset"] = mset.name
     return Recording(np.ascontiguousarray(pts[order]), offsets, ds.rate, name, meta, truth)
+
+
+def _markerset(markerset, ds: Dataset):
+    """The set to simulate, None for the template's own counts (``standard``)."""
+    if markerset is None or markerset == "standard":
+        return None
+    from tracker.body.markerset import MarkerSet, load_markerset
+
+    template = load_template(ds.template)
+    if isinstance(markerset, MarkerSet):
+        markerset.counts(template)
+        return markerset
+    return load_markerset(markerset, template)
 
 
 def _same_settings(path: Path, meta: dict) -> bool:
@@ -179,8 +200,8 @@ def _same_settings(path: Path, meta: dict) -> bool:
             old = json.loads(str(z["meta"]))
     except Exception:  # unreadable or partial: make it again
         return False
-    keys = ("simulator_version", "dataset", "index", "profile", "seed", "artifacts")
-    return all(old.get(k) == meta[k] for k in keys)
+    keys = ("simulator_version", "dataset", "index", "profile", "seed", "artifacts", "markerset")
+    return all(old.get(k) == meta.get(k) for k in keys)
 
 
 def simulate_dataset(
@@ -190,9 +211,11 @@ def simulate_dataset(
     seed: int = 0,
     artifacts: Artifacts | dict = ARTIFACTS,
     progress: bool = False,
+    markerset: str | None = None,
 ) -> list[Path]:
     """Write every recording of ``dataset`` to ``out/<dataset>/``; existing files made with
-    the same settings are kept (a rerun resumes)."""
+    the same settings are kept (a rerun resumes). ``markerset``: as for
+    :func:`simulate_recording` (a name or file)."""
     if dataset not in DATASETS:
         raise ValueError(f"unknown dataset {dataset!r}; known: {', '.join(DATASETS)}")
     if profile not in PROFILES:
@@ -217,7 +240,11 @@ def simulate_dataset(
             "seed": seed,
             "artifacts": dataclasses.asdict(artifacts),
         }
+        mset = _markerset(markerset, DATASETS[dataset])
+        if mset is not None:
+            want["markerset"] = mset.name
         if not (path.exists() and _same_settings(path, want)):
-            save_recording(simulate_recording(dataset, i, profile, seed, artifacts), path)
+            rec = simulate_recording(dataset, i, profile, seed, artifacts, markerset=mset)
+            save_recording(rec, path)
         paths.append(path)
     return paths

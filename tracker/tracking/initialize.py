@@ -15,7 +15,7 @@ import numpy as np
 from tracker.body.kinematics import identity_quaternions
 from tracker.body.model import SkeletonArrays
 from tracker.kernels.cloud import fit_cloud
-from tracker.kernels.geometry import best_surface
+from tracker.kernels.geometry import best_marked_surface
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import on_skin
 from tracker.tracking.records import CloudFit
@@ -64,7 +64,10 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     end = np.empty((ns, 3))
     rest = identity_quaternions(nb)
     forward_kinematics(np.zeros(3), rest, arr.parent, arr.body, arr.bones, rot, start, end)
-    rest_centre = 0.5 * (start + end).mean(axis=0)
+    # where the points' median should sit on the body at rest: the middle of the segments
+    # that carry markers (a lower-body marker set's points centre on the legs)
+    marked = arr.marker_limit > 0 if np.any(arr.marker_limit > 0) else np.ones(ns, dtype=bool)
+    rest_centre = 0.5 * (start[marked] + end[marked]).mean(axis=0)
     centroid = np.median(obs, axis=0)
     obs = np.ascontiguousarray(obs)
     sk, cfg = arr.for_kernels(), settings
@@ -121,14 +124,15 @@ def _angle_between(a: float, b: float) -> float:
 
 
 def _attach(arr, obs, root, quats, settings, rot, start, end):
-    """Markers for the pose: every point on a cylinder surface, clear of the points already
-    taken (segment indices and offsets in the segment's frame)."""
+    """Markers for the pose: every point on the cylinder surface of a segment that carries
+    markers, clear of the points already taken (segment indices and offsets in the
+    segment's frame)."""
     forward_kinematics(root, quats, arr.parent, arr.body, arr.bones, rot, start, end)
     seg, off, kept = [], [], []
     for z in obs:
         if kept and np.min(np.sum((np.array(kept) - z) ** 2, axis=1)) < settings.clearance**2:
             continue  # a duplicate or a reflection right next to a marker
-        s, err = best_surface(z, start, end, arr.widths)
+        s, err = best_marked_surface(z, start, end, arr.widths, arr.marker_limit)
         if err > settings.attach_tolerance * settings.surface_tolerance:
             continue
         seg.append(s)

@@ -18,8 +18,8 @@ For bone parameters B (a :class:`~tracker.body.template.Skeleton`) the tracker:
    markers from points that keep appearing on a cylinder surface, and starts again when
    the body was lost (the pose it held competes with the fresh fits);
 3. scores every frame with f-hat, CY (Eq. 7), UO (share of unlabeled observations) and COV
-   (share of segments with no marker seen in the last second), and averages over a fixed
-   frame range: Eq. 4 is alpha . F, Eq. 3 is f-hat alone.
+   (share of the segments that carry markers with no marker seen in the last second), and
+   averages over a fixed frame range: Eq. 4 is alpha . F, Eq. 3 is f-hat alone.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tracker.body.model import SkeletonArrays
+from tracker.body.model import SkeletonArrays, marker_limit
 from tracker.body.template import Skeleton
 from tracker.io.recording import Recording
 from tracker.kernels.clock import PHASES
@@ -100,6 +100,7 @@ def track(
     settings: TrackerSettings | None = None,
     alpha: tuple[float, ...] = ALPHA,
     oracle: bool = False,
+    markerset=None,
 ) -> TrackResult:
     """Track ``recording`` with ``skeleton`` and score it.
 
@@ -114,6 +115,12 @@ def track(
     and there is no start fit, re-attachment or restart. Only the solve and the loss remain,
     so the loss's landscape under the oracle is the floor that the tracker's discrete
     decisions (association, attachment, restarts) add to (``bench landscape --oracle``).
+
+    ``markerset`` (a :class:`~tracker.body.markerset.MarkerSet`): how many markers the
+    lab put on each segment. Each segment then holds at most one more than its count, a
+    segment the set leaves unmarked takes none, and COV counts only the marked segments.
+    Without it the template's counts hold (``bonebench markerset`` derives a set from one
+    labeled trial).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
@@ -133,7 +140,11 @@ def track(
 
     cpu0 = time.process_time()
     arr = SkeletonArrays.from_skeleton(skeleton)
-    state = _run(recording, skeleton, arr, start_frame, cfg, oracle)
+    counts = skeleton.template.marker_counts
+    if markerset is not None:
+        counts = markerset.counts(skeleton.template)
+        arr = arr.with_marker_limit(marker_limit(counts))
+    state = _run(recording, skeleton, arr, start_frame, cfg, oracle, counts)
     cpu = time.process_time() - cpu0
 
     terms = {k: v[first:end] for k, v in state["terms"].items()}
@@ -255,15 +266,17 @@ def _observations(frames: Frames, t: int) -> np.ndarray:
 
 
 def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: TrackerSettings,
-         oracle: bool = False):  # fmt: skip
+         oracle: bool, counts: np.ndarray):  # fmt: skip
     """The frame loop, compiled (:func:`tracker.kernels.frame.track_frames`); it hands back
     to Python only to start again, where the start fits (:mod:`tracker.tracking.initialize`)
-    find the body anew and the pose it held competes with them."""
+    find the body anew and the pose it held competes with them. ``counts``: markers per
+    segment (the template's or the marker set's)."""
     n_t, nb, ns = rec.n_frames, arr.n_bodies, arr.n_segments
-    cap = int(skeleton.template.marker_counts.sum()) + cfg.extra_markers
+    n_template = int(counts.sum())
+    cap = n_template + cfg.extra_markers
     if oracle:
         cap = max(cap, len(rec.truth.marker_names))
-    sk, kcfg = arr.for_kernels(), kernel_settings(cfg, rec.rate, oracle)
+    kcfg = kernel_settings(cfg, rec.rate, oracle)
     frames = _frames(rec, oracle)
     buf = Buffers(rot=np.empty((nb, 3, 3)), start=np.empty((ns, 3)), end=np.empty((ns, 3)),
                   pred=np.zeros((cap, 3)), clock=np.zeros(len(PHASES), dtype=np.int64))  # fmt: skip
@@ -281,10 +294,10 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         body = _oracle_body(rec, arr, t0, cap, cfg)
     else:
         body = _body_from(initialize(arr, _observations(frames, t0), cfg), t0, cap, 0, hits, ns)
+    sk = arr.for_kernels()
     fit_s += time.process_time() - c0
     restarts = []
     # points needed to start again after losing the body: half the template's markers
-    n_template = int(skeleton.template.marker_counts.sum())
     enough = max(cfg.min_pairs, int(n_template * cfg.restart_share))
     # Partly lost (too few observations labeled for a while): start again too, waiting
     # twice as long after each such restart until the tracker holds the body for a while.

@@ -93,3 +93,17 @@ def test_log_box_keeps_the_paper_bounds_and_names_itself():
         hp = bench.configuration_space()[name]
         assert hp.log and hp.lower == pytest.approx(0.5 * v) and hp.upper == pytest.approx(2 * v)
     assert bench.name.endswith("-log") and bench.meta["log_scale"] is True
+
+
+def test_a_marker_set_benchmark_simulates_with_the_set_tracks_told_it_and_names_itself():
+    bench = SkeletonBenchmark("male", profile="small", markerset="lowerbody")
+    assert bench.name == "skeleton-male-eq4-lowerbody"
+    assert all(r.meta["markerset"] == "lowerbody" for r in bench.recordings)
+    ev = bench.evaluate(bench.configuration_space().get_default_configuration(),
+                        instance=bench.instances[0])  # fmt: skip
+    assert ev.info["mean_cov"] < 0.1  # the unmarked arms and head are not counted
+
+
+def test_a_marker_set_that_does_not_fit_the_template_is_refused_at_once():
+    with pytest.raises(ValueError, match="is not in template 'sheep'"):
+        SkeletonBenchmark("sheep", profile="small", markerset="dense")

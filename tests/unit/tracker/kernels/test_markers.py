@@ -24,7 +24,8 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
     rot = np.stack([np.eye(3), np.eye(3)])
     true_metatarsus = np.eye(3)
     on_metatarsus = np.array([0.027, 0.0, -0.043])
-    sk = KernelSkeleton(parent, body, bones, widths, *(np.zeros(1) for _ in range(5)))
+    sk = KernelSkeleton(parent, body, bones, widths, *(np.zeros(1) for _ in range(4)),
+                        np.array([2, 2]))  # fmt: skip
     cfg = kernel_settings(TrackerSettings(), 100.0)
     mk, local = None, np.empty(3)
     for t in range(frames):

@@ -177,3 +177,40 @@ def test_a_result_says_how_its_cpu_time_divides_between_start_fits_and_the_frame
     assert timing["start_fits_s"] + timing["frame_loop_s"] <= res.cpu_time
     assert list(timing["phase_ticks"]) == list(PHASES)
     assert all(n >= 0 for n in timing["phase_ticks"].values())
+
+
+# ----- marker sets -------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def lowerbody():
+    """A lower-body recording (no arm or head markers) and the set it was simulated with."""
+    from tracker.body.markerset import load_markerset
+
+    rec = simulate_recording("male", 0, "small", seed=0, markerset="lowerbody")
+    return rec, load_markerset("lowerbody", rec.truth.skeleton().template)
+
+
+def test_a_lower_body_set_tracks_when_the_tracker_is_told_it(lowerbody):
+    rec, mset = lowerbody
+    res = track(rec, rec.truth.skeleton(), markerset=mset)
+    assert res.truth["labeling_accuracy"] > 0.98 and res.truth["root_within_5cm"] > 0.99
+
+
+def test_no_marker_is_put_on_a_segment_the_set_leaves_unmarked(lowerbody):
+    from tracker.io.export import marker_segments
+
+    rec, mset = lowerbody
+    sk = rec.truth.skeleton()
+    res = track(rec, sk, markerset=mset)
+    counts = mset.counts(sk.template)
+    first = rec.offsets[res.start_frame]
+    ids = res.identities[first:]
+    # every labeled observation lies on a marked segment's surface in the tracked pose
+    on = {marker_segments(rec, res, sk)[int(i)] for i in np.unique(ids[ids >= 0])}
+    assert all(counts[s] > 0 for s in on), [sk.template.segment_names[s] for s in on]
+
+
+def test_cov_counts_only_the_segments_a_set_marks(lowerbody):
+    rec, mset = lowerbody
+    res = track(rec, rec.truth.skeleton(), markerset=mset, oracle=True)
+    # nine of nineteen segments carry no marker: counted, COV would be about 9/19
+    assert res.components["cov"] < 0.05
