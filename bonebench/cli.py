@@ -33,6 +33,7 @@ def _simulate(args) -> int:
             artifacts=ARTIFACTS.without(*switched_off),
             progress=not args.quiet,
             markerset=args.markerset,
+            rate=args.rate,
         )
         if not args.quiet:
             print(f"{name}: {len(paths)} recordings in {paths[0].parent}")
@@ -187,10 +188,10 @@ def _read_params(path, template):
 def _bench(args) -> int:
     takes = {"tracker": {"body", "profile", "skeletons", "study"},
              "landscape": {"body", "profile", "dirs", "seed", "oracle"},
-             "labeling": {"body", "markerset", "untold"},
+             "labeling": {"body", "markerset", "untold", "rate"},
              "scaling": {"plot"}}  # fmt: skip
     given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "seed", "oracle", "plot",
-                         "markerset", "untold")
+                         "markerset", "untold", "rate")
              if getattr(args, k) not in (None, False)}  # fmt: skip
     wrong = sorted(given - takes.get(args.what, set()))
     if wrong:
@@ -218,7 +219,8 @@ def _bench(args) -> int:
     options = {"bodies": bodies, "profile": args.profile, "n_box": args.skeletons,
                "study": args.study}  # fmt: skip
     if args.what == "labeling":
-        options = {"body": bodies, "markerset": args.markerset, "told": not args.untold}
+        options = {"body": bodies, "markerset": args.markerset, "told": not args.untold,
+                   "rate": args.rate}  # fmt: skip
     options = {k: v for k, v in options.items() if v is not None}
     _print(run_benchmark(args.what, **options), args.json)
     return 0
@@ -347,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--markerset", default=None,
                    help="the markers to put on the humans: standard (the template's), dense, "
                    "lowerbody or a marker-set file")  # fmt: skip
+    p.add_argument("--rate", type=float, default=None, help="frames per second (default 100)")
     for flag in ARTIFACT_SWITCHES:
         p.add_argument(f"--no-{flag.replace('_', '-')}", action="store_true", help=f"no {flag}")
     p.set_defaults(func=_simulate)
@@ -430,6 +433,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--markerset", default=None,
                    help="labeling: simulate with this marker set (dense, lowerbody or a "
                    "file) and track told it")  # fmt: skip
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        help="labeling: simulate the recordings at this frame rate (Hz)",
+    )
     p.add_argument("--untold", action="store_true",
                    help="labeling: track a --markerset's recordings with the template's "
                    "counts, not told the set")  # fmt: skip

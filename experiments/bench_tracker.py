@@ -248,8 +248,8 @@ def _labeling_row(job: tuple) -> dict:
     from tracker.tracking.evaluate import labeled_share
     from tracker.tracking.track import track
 
-    ds, index, seed, markerset, told = job
-    rec = simulate_recording(ds, index, "default", seed, markerset=markerset)
+    ds, index, seed, markerset, told, rate = job
+    rec = simulate_recording(ds, index, "default", seed, markerset=markerset, rate=rate)
     skeleton = rec.truth.skeleton()
     mset = load_markerset(markerset, skeleton.template) if told and markerset else None
     res = track(rec, skeleton, markerset=mset)
@@ -275,6 +275,7 @@ def bench_labeling(
     markerset: str | None = None,
     told: bool = True,
     body=None,
+    rate: float | None = None,
 ) -> dict:
     """How well the ground-truth skeleton tracks the default recordings (manual start,
     default artifacts) of several simulation seeds, against issue 3's bars (labeling
@@ -283,7 +284,8 @@ def bench_labeling(
     Also the share of labeled marker observations the labeled output names for their true
     segment (``named_right``) and the share of marker observations labeled (``labeled``).
     ``markerset`` simulates the recordings with that set of markers (``dense``,
-    ``lowerbody``, a file) and tracks them told the set (``told``) or not. ``body``: the
+    ``lowerbody``, a file) and tracks them told the set (``told``) or not; ``rate``
+    simulates them at that frame rate (Hz; default 100). ``body``: the
     bodies (default all three; a human set fits the humans only). Runs on every core; the
     figures do not depend on it."""
     import multiprocessing
@@ -292,7 +294,7 @@ def bench_labeling(
     bodies = tuple(body) if body else ("sheep", "female", "male")
     if markerset and not body:
         bodies = ("female", "male")  # the built-in sets are the human templates'
-    jobs = [(ds, i, s, markerset, told) for ds in bodies for s in seeds for i in range(4)]
+    jobs = [(ds, i, s, markerset, told, rate) for ds in bodies for s in seeds for i in range(4)]
     spawn = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(os.cpu_count(), mp_context=spawn) as ex:
         rows = dict(zip(jobs, ex.map(_labeling_row, jobs), strict=True))
@@ -303,6 +305,7 @@ def bench_labeling(
         "bars": {"accuracy": accuracy_bar, "root_within_5cm": root_bar},
         "markerset": markerset or "standard",
         "told_the_markerset": bool(told and markerset),
+        "rate_hz": rate or 100.0,
     }
     for ds in bodies:
         mine = {(s, i): r for (d, i, s, *_), r in sorted(rows.items()) if d == ds}

@@ -106,13 +106,19 @@ def simulate_recording(
     artifacts: Artifacts = ARTIFACTS,
     duration: float | None = None,
     markerset=None,
+    rate: float | None = None,
 ) -> Recording:
     """Recording ``index`` of ``dataset`` at ``profile`` size, deterministic for ``seed``.
 
     ``markerset`` (a built-in name such as ``dense`` or ``lowerbody``, a file, or a
     :class:`~tracker.body.markerset.MarkerSet`) puts that set's markers on the subject
-    instead of the template's counts; the motion is the same for every set."""
+    instead of the template's counts; the motion is the same for every set. ``rate``
+    (Hz) replaces the dataset's frame rate (100 Hz)."""
     ds = DATASETS[dataset] if isinstance(dataset, str) else dataset
+    if rate is not None and rate != ds.rate:
+        if not 10.0 <= rate <= 1000.0:
+            raise ValueError(f"rate {rate!r} Hz: expected 10 to 1000")
+        ds = dataclasses.replace(ds, rate=float(rate))
     mset = _markerset(markerset, ds)
     prof = PROFILES[profile]
     rng = _rng(seed, ds.name, profile, index)
@@ -177,6 +183,8 @@ def simulate_recording(
     }
     if mset is not None:
         meta["markerset"] = mset.name
+    if ds.rate != DATASETS.get(ds.name, ds).rate:
+        meta["rate_hz"] = ds.rate
     return Recording(np.ascontiguousarray(pts[order]), offsets, ds.rate, name, meta, truth)
 
 
@@ -200,7 +208,8 @@ def _same_settings(path: Path, meta: dict) -> bool:
             old = json.loads(str(z["meta"]))
     except Exception:  # unreadable or partial: make it again
         return False
-    keys = ("simulator_version", "dataset", "index", "profile", "seed", "artifacts", "markerset")
+    keys = ("simulator_version", "dataset", "index", "profile", "seed", "artifacts", "markerset",
+            "rate_hz")  # fmt: skip
     return all(old.get(k) == meta.get(k) for k in keys)
 
 
@@ -212,10 +221,11 @@ def simulate_dataset(
     artifacts: Artifacts | dict = ARTIFACTS,
     progress: bool = False,
     markerset: str | None = None,
+    rate: float | None = None,
 ) -> list[Path]:
     """Write every recording of ``dataset`` to ``out/<dataset>/``; existing files made with
     the same settings are kept (a rerun resumes). ``markerset``: as for
-    :func:`simulate_recording` (a name or file)."""
+    :func:`simulate_recording` (a name or file); ``rate``: frames per second."""
     if dataset not in DATASETS:
         raise ValueError(f"unknown dataset {dataset!r}; known: {', '.join(DATASETS)}")
     if profile not in PROFILES:
@@ -243,8 +253,11 @@ def simulate_dataset(
         mset = _markerset(markerset, DATASETS[dataset])
         if mset is not None:
             want["markerset"] = mset.name
+        if rate is not None and rate != DATASETS[dataset].rate:
+            want["rate_hz"] = float(rate)
         if not (path.exists() and _same_settings(path, want)):
-            rec = simulate_recording(dataset, i, profile, seed, artifacts, markerset=mset)
+            rec = simulate_recording(dataset, i, profile, seed, artifacts, markerset=mset,
+                                     rate=rate)  # fmt: skip
             save_recording(rec, path)
         paths.append(path)
     return paths

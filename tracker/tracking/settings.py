@@ -17,7 +17,16 @@ from dataclasses import dataclass, fields
 
 from tracker.tracking.records import KernelSettings, PoseSolve
 
-__all__ = ["RANGES", "Range", "TrackerSettings", "kernel_settings"]
+__all__ = [
+    "RANGES",
+    "REFERENCE_RATE",
+    "Range",
+    "TrackerSettings",
+    "confirm_hits",
+    "in_frames",
+    "kernel_settings",
+    "per_frame",
+]
 
 
 @dataclass(frozen=True)
@@ -27,7 +36,7 @@ class TrackerSettings:
     # --- association (Meyer et al. 2014) ---
     gate: float = 0.05  # m, an observation farther from every prediction stays unlabeled
     reacquire_gate: float = 0.12  # m, the same for markers lost for more than a frame
-    reacquire_after: int = 1  # frames unseen after which a marker gets the wider gate
+    reacquire_time: float = 0.01  # s unseen after which a marker gets the wider gate
     min_pairs: int = 3  # pairs below which a frame holds still and counts as lost
     # --- the per-frame pose solve (Eq. 3) ---
     n_iter: int = 2  # Gauss-Newton iterations per frame
@@ -40,26 +49,28 @@ class TrackerSettings:
     lm_damping_down: float = 4.0  # damping divided by this after an accepted step
     lm_damping_up: float = 10.0  # damping multiplied by this after a rejected step
     # --- markers (Schubert et al. 2015) ---
+    # rates are per frame at REFERENCE_RATE (100 Hz); at another rate the same time
+    # constant holds (kernel_settings)
     offset_rate: float = 0.05  # how fast a marker's offset follows the skin
     tentative_rate: float = 0.5  # the same for a tentative marker: its first put-on is rough
     max_slide: float = 0.08  # m, how far an offset may slide from where it was put on
     skin_pull: float = 0.05  # per frame, share of a marker's way back onto its cylinder
     surface_tolerance: float = 0.025  # m from a cylinder surface to attach a new marker
     clearance: float = 0.03  # m from any labeled point for a point to become a marker
-    confirm_hits: int = 3  # a new marker counts once it has been seen this often
-    tentative_frames: int = 5  # frames unseen after which a tentative marker is dropped
+    confirm_time: float = 0.03  # s: a new marker counts once it has been seen this long
+    tentative_time: float = 0.05  # s unseen after which a tentative marker is dropped
     attach_memory: float = 1.0  # s a segment stays covered after its marker was seen
     recycle_time: float = 2.0  # s lost after which a marker may give its slot to a new one
     switch_margin: float = 0.01  # m a segment must fit better by, to take a marker
-    switch_frames: int = 50  # frames it must keep fitting better
+    switch_time: float = 0.5  # s it must keep fitting better
     rigid_ratio: float = 0.25  # a marker moves to the bone across its nearer joint when
-    rigid_frames: int = 50  # it moves this much less in that bone's frame, over this long
+    rigid_time: float = 0.5  # it moves this much less in that bone's frame, over this long (s)
     rigid_floor: float = 0.005  # m rms: a marker moving less in its own bone's frame stays
     functional_floor: float = 0.003  # m rms, and the share of that its distance to the joint
     functional_ratio: float = 0.1  # may change (mean squares), against a bone no marker holds
     extra_markers: int = 20  # marker slots beyond the template's marker count
     # --- pulling limbs towards unlabeled points ---
-    refit_every: int = 10  # frames between pulls of limbs towards unlabeled points
+    refit_interval: float = 0.1  # s between pulls of limbs towards unlabeled points
     refit_iterations: int = 4  # Levenberg-Marquardt iterations of that pull
     cloud_weight: float = 1.0  # weight of unlabeled points' cylinder distance in that pull
     refit_reach: float = 0.08  # m from a cylinder surface for an unlabeled point to pull
@@ -68,7 +79,7 @@ class TrackerSettings:
     fhat_cap: float = 0.1  # m^2, a frame's f-hat is capped at this: one bad frame is one
     # miss, not the recording (40 markers each at the gate, 5 cm, sum to 0.1)
     # --- losing the body and starting again ---
-    lost_frames: int = 10  # frames without min_pairs pairs before the body counts as lost
+    lost_time: float = 0.1  # s without min_pairs pairs before the body counts as lost
     restart_share: float = 0.5  # share of the template's markers needed to start again
     soft_lost_share: float = 0.8  # labeled share of observations (at most the template's
     # marker count) below which a frame is bad
@@ -131,7 +142,7 @@ _FACTOR = Range(1.0, lo_open=True)  # a factor that must grow (or, dividing, shr
 RANGES: dict[str, Range] = {
     "gate": _POSITIVE,
     "reacquire_gate": _POSITIVE,
-    "reacquire_after": Range(0, integer=True),
+    "reacquire_time": _NON_NEGATIVE,
     "min_pairs": _COUNT,
     "n_iter": Range(0, integer=True),
     "damping": _POSITIVE,
@@ -148,25 +159,25 @@ RANGES: dict[str, Range] = {
     "skin_pull": _SHARE,
     "surface_tolerance": _POSITIVE,
     "clearance": _NON_NEGATIVE,
-    "confirm_hits": _COUNT,
-    "tentative_frames": Range(0, integer=True),
+    "confirm_time": _NON_NEGATIVE,
+    "tentative_time": _NON_NEGATIVE,
     "attach_memory": _POSITIVE,
     "recycle_time": _NON_NEGATIVE,
     "switch_margin": _NON_NEGATIVE,
-    "switch_frames": _COUNT,
+    "switch_time": _POSITIVE,
     "rigid_ratio": Range(0.0, 1.0, lo_open=True),
-    "rigid_frames": _COUNT,
+    "rigid_time": _POSITIVE,
     "rigid_floor": _NON_NEGATIVE,
     "functional_floor": _NON_NEGATIVE,
     "functional_ratio": Range(0.0, 1.0, lo_open=True),
     "extra_markers": Range(0, integer=True),
-    "refit_every": _COUNT,
+    "refit_interval": _POSITIVE,
     "refit_iterations": Range(0, integer=True),
     "cloud_weight": _NON_NEGATIVE,
     "refit_reach": _NON_NEGATIVE,
     "cy_cap": _POSITIVE,
     "fhat_cap": _POSITIVE,
-    "lost_frames": _COUNT,
+    "lost_time": _POSITIVE,
     "restart_share": _SHARE,
     "soft_lost_share": _SHARE,
     "soft_lost_time": _POSITIVE,
@@ -189,10 +200,28 @@ RANGES: dict[str, Range] = {
 }
 
 
+REFERENCE_RATE = 100.0  # Hz: the rates per frame hold at this frame rate (the simulator's)
+
+
+def in_frames(seconds: float, rate: float, at_least: int = 0) -> int:
+    """A time in frames at ``rate`` Hz (nearest whole frame, at least ``at_least``)."""
+    return max(at_least, int(round(seconds * rate)))
+
+
+def per_frame(share: float, rate: float) -> float:
+    """A per-frame rate at REFERENCE_RATE as the rate per frame at ``rate`` Hz with the same
+    time constant: 1 - (1 - share)^(REFERENCE_RATE / rate). Exactly ``share`` at 100 Hz."""
+    if rate == REFERENCE_RATE or share in (0.0, 1.0):
+        return share
+    return 1.0 - (1.0 - share) ** (REFERENCE_RATE / rate)
+
+
 def kernel_settings(cfg: TrackerSettings, rate: float, oracle: bool = False) -> KernelSettings:
-    """What the per-frame kernels read, for a recording at ``rate`` Hz: times as frames, and
-    the two pose solves (per frame, and the pull towards unlabeled points); ``oracle``:
-    associate by the true labels."""
+    """What the per-frame kernels read, for a recording at ``rate`` Hz: times as frames, rates
+    per frame at that rate (:func:`per_frame`), and the two pose solves (per frame, and the
+    pull towards unlabeled points); ``oracle``: associate by the true labels. Gates and
+    windows are set in seconds and metres, so a 60-Hz or a 240-Hz recording is tracked
+    with the same time constants as a 100-Hz one."""
 
     def solve(n_iter, cloud_weight, scale):
         return PoseSolve(
@@ -203,11 +232,25 @@ def kernel_settings(cfg: TrackerSettings, rate: float, oracle: bool = False) -> 
         )  # fmt: skip
 
     derived = {
-        "memory": max(1, int(round(cfg.attach_memory * rate))),
+        "memory": in_frames(cfg.attach_memory, rate, 1),
         "recycle": int(cfg.recycle_time * rate),
+        "reacquire_after": in_frames(cfg.reacquire_time, rate),
+        "confirm_hits": confirm_hits(cfg, rate),
+        "tentative_frames": in_frames(cfg.tentative_time, rate),
+        "switch_frames": in_frames(cfg.switch_time, rate, 1),
+        "rigid_frames": in_frames(cfg.rigid_time, rate, 1),
+        "refit_every": in_frames(cfg.refit_interval, rate, 1),
+        "offset_rate": per_frame(cfg.offset_rate, rate),
+        "tentative_rate": per_frame(cfg.tentative_rate, rate),
+        "skin_pull": per_frame(cfg.skin_pull, rate),
         "solve": solve(cfg.n_iter, 0.0, 1.0),  # no unlabeled points in the per-frame solve
         "refit": solve(cfg.refit_iterations, cfg.cloud_weight, cfg.robust_scale),
         "oracle": bool(oracle),
     }
     own = {n: getattr(cfg, n) for n in KernelSettings._fields if n not in derived}
     return KernelSettings(**own, **derived)
+
+
+def confirm_hits(cfg: TrackerSettings, rate: float) -> int:
+    """Sightings after which a new marker counts (``confirm_time`` at ``rate``, at least 1)."""
+    return in_frames(cfg.confirm_time, rate, 1)

@@ -38,7 +38,7 @@ from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import CONFIRMED, on_skin
 from tracker.tracking.initialize import initialize
 from tracker.tracking.records import Buffers, Frames, MarkerState, Motion, RestartRule, new_markers
-from tracker.tracking.settings import TrackerSettings, kernel_settings
+from tracker.tracking.settings import TrackerSettings, confirm_hits, in_frames, kernel_settings
 
 __all__ = ["ALPHA", "TrackResult", "TrackerSettings", "save_result", "track"]
 
@@ -281,7 +281,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     buf = Buffers(rot=np.empty((nb, 3, 3)), start=np.empty((ns, 3)), end=np.empty((ns, 3)),
                   pred=np.zeros((cap, 3)), clock=np.zeros(len(PHASES), dtype=np.int64))  # fmt: skip
     fit_s = loop_s = 0.0
-    hits = cfg.confirm_hits
+    hits = confirm_hits(cfg, rec.rate)
     roots = np.full((n_t, 3), np.nan)
     quats_out = np.full((n_t, nb, 4), np.nan)
     identities = np.full(rec.n_points, -1, dtype=np.int64)
@@ -301,9 +301,10 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     enough = max(cfg.min_pairs, int(n_template * cfg.restart_share))
     # Partly lost (too few observations labeled for a while): start again too, waiting
     # twice as long after each such restart until the tracker holds the body for a while.
-    soft = max(1, int(round(cfg.soft_lost_time * rec.rate)))
-    rule = RestartRule(lost_frames=cfg.lost_frames, soft_frames=soft, enough=enough,
-                       n_template=n_template, bad_share=cfg.soft_lost_share)  # fmt: skip
+    soft = in_frames(cfg.soft_lost_time, rec.rate, 1)
+    rule = RestartRule(lost_frames=in_frames(cfg.lost_time, rec.rate, 1), soft_frames=soft,
+                       enough=enough, n_template=n_template,
+                       bad_share=cfg.soft_lost_share)  # fmt: skip
     loop = np.array([0, 0, 0, soft], dtype=np.int64)  # lost for, bad for, good for, wait
     out = (identities, terms, roots, quats_out)
     c0 = time.process_time()

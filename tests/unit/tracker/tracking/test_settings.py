@@ -49,3 +49,24 @@ def test_kernel_settings_turn_seconds_into_frames():
     k = kernel_settings(TrackerSettings(attach_memory=0.5, recycle_time=2.0), 100.0)
     assert (k.memory, k.recycle) == (50, 200)
     assert k.solve.cloud_weight == 0.0 and k.refit.scale == TrackerSettings().robust_scale
+
+
+def test_windows_are_the_same_time_at_every_frame_rate():
+    cfg = TrackerSettings()
+    slow, ref, fast = (kernel_settings(cfg, rate) for rate in (60.0, 100.0, 240.0))
+    for name, seconds in (("switch_frames", cfg.switch_time), ("rigid_frames", cfg.rigid_time),
+                          ("refit_every", cfg.refit_interval)):  # fmt: skip
+        assert [getattr(k, name) for k in (slow, ref, fast)] == [
+            round(seconds * r) for r in (60, 100, 240)
+        ], name
+    assert ref.confirm_hits == 3 and fast.confirm_hits == 7 and slow.confirm_hits == 2
+
+
+def test_rates_per_frame_keep_their_time_constant_and_are_exact_at_100_hz():
+    cfg = TrackerSettings()
+    assert kernel_settings(cfg, 100.0).offset_rate == cfg.offset_rate  # bit for bit
+    for rate in (60.0, 240.0):
+        k = kernel_settings(cfg, rate)
+        # what is left of a deviation after 0.1 s is the same at every rate
+        left = (1 - k.offset_rate) ** (0.1 * rate)
+        assert left == pytest.approx((1 - cfg.offset_rate) ** 10, rel=1e-12)
