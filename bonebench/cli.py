@@ -284,8 +284,10 @@ def _validate_real(args) -> int:
         REAL_DIR,
         fit_against_baseline,
         format_fit_against_baseline,
+        format_references,
         format_spread,
         format_table,
+        reference_rows,
         seed_spread,
         validate_real,
     )
@@ -319,6 +321,9 @@ def _validate_real(args) -> int:
         if fitted:
             print()
             print(format_fit_against_baseline(fit_against_baseline(rows)))
+        print()
+        print(format_references(reference_rows(folder, lambda s: fitted.get(s, default),
+                                               default)))  # fmt: skip
     return 0
 
 

@@ -27,9 +27,11 @@ __all__ = [
     "bars",
     "fit_against_baseline",
     "format_fit_against_baseline",
+    "format_references",
     "format_spread",
     "format_table",
     "ghost_sources",
+    "reference_rows",
     "seed_spread",
     "validate_file",
     "validate_real",
@@ -37,6 +39,8 @@ __all__ = [
 
 REAL_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 BAR = 0.95
+# issue 20: a fitted bone against the lab's own labels (m)
+LENGTH_BAR = {"thigh": 0.02, "shank": 0.02, "upper_arm": 0.03, "forearm": 0.03}
 
 
 def validate_file(
@@ -299,3 +303,70 @@ def _by_ghost_label(path: Path, rec, identities) -> dict[str, float]:
     if rest.any():
         out["*other"] = float(np.mean(identities[rest] < 0))
     return out
+
+
+def reference_rows(
+    folder: str | Path,
+    skeleton_for: Callable[[str], Skeleton],
+    template: Skeleton,
+) -> list[dict]:
+    """Per file and bone: the reference length from the file's labels alone
+    (:mod:`tracker.body.reference_lengths`), the template's and the fit's length, and
+    whether the fit is within :data:`LENGTH_BAR` of the reference."""
+    from tracker.body.reference_lengths import (
+        labeled_trajectories,
+        reference_lengths,
+        subject_references,
+        template_segment,
+    )
+
+    rows = []
+    for path in sorted(Path(folder).glob("*.c3d")):
+        refs = reference_lengths(labeled_trajectories(read_c3d(path)))
+        fitted = skeleton_for(path.stem)
+        for bone, ref in subject_references(refs).items():
+            side = next(r for r in refs if r.bone == bone and r.side == "L")
+            seg = template_segment(fitted.template, side)
+            fit_len = float(fitted.lengths[seg]) if seg is not None else math.nan
+            seg0 = template_segment(template.template, side)
+            tpl_len = float(template.lengths[seg0]) if seg0 is not None else math.nan
+            rows.append({
+                "file": path.stem, "bone": bone, "reference": ref.length, "left": ref.left,
+                "right": ref.right, "method": ref.method, "expected_error": ref.expected_error,
+                "why": ref.why, "template": tpl_len, "fitted": fit_len,
+                "fitted_is_template": fitted is template,
+                "fitted_minus_reference": fit_len - ref.length,
+                "template_minus_reference": tpl_len - ref.length,
+                "bar": LENGTH_BAR[bone],
+                "within_bar": bool(abs(fit_len - ref.length) <= LENGTH_BAR[bone]),
+            })  # fmt: skip
+    return rows
+
+
+def format_references(rows: list[dict]) -> str:
+    """The fitted (or template) bones against the references from the labels, in cm."""
+
+    def cm(x):
+        return "-" if not np.isfinite(x) else f"{100 * x:.1f}"
+
+    lines = [
+        "Bone lengths against references from the labels alone (cm; reference = mean of "
+        "left and right; bar: thigh, shank 2 cm, arms 3 cm)",
+        "| file | bone | reference (L / R) | template | fitted | fitted - reference | within bar |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ref = f"{cm(r['reference'])} ({cm(r['left'])} / {cm(r['right'])})"
+        if r["why"]:
+            ref = f"none ({cm(r['left'])} / {cm(r['right'])}: {r['why']})"
+        fitted = "(template)" if r["fitted_is_template"] else cm(r["fitted"])
+        within = "-" if r["why"] else ("yes" if r["within_bar"] else "no")
+        lines.append(f"| {r['file']} | {r['bone']} | {ref} | {cm(r['template'])} | {fitted} | "
+                     f"{cm(r['fitted_minus_reference'])} | {within} |")  # fmt: skip
+    methods = {}
+    for r in rows:
+        methods.setdefault(r["bone"], (r["method"], r["expected_error"]))
+    lines.append("")
+    for bone, (method, err) in methods.items():
+        lines.append(f"- {bone}: {method}; expected error about {100 * err:.1f} cm")
+    return "\n".join(lines)

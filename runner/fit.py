@@ -50,6 +50,8 @@ class FitOutcome:
     warnings: list[str] = field(default_factory=list)
     validated: dict = field(default_factory=dict)  # how the fit was chosen
     config: dict = field(default_factory=dict)  # the chosen configuration (B, start frames)
+    # per bone, the fitted length against the reference from the recordings' labels
+    references: dict = field(default_factory=dict)
 
     @property
     def start_loss(self) -> float:
@@ -249,6 +251,7 @@ def _finish(bench, result: dict, config: dict, validated: dict, out: Path, folde
     files["skeletons"] = draw_skeletons(fitted_sk, start_sk, out / "skeletons.png",
                                         labels=("fitted", "start template"))  # fmt: skip
     files["trace"] = folder / "trace.jsonl"
+    outcome.references = _references(bench, fitted_sk)
     outcome.warnings = _warnings(outcome)
     files["summary"] = out / "fit.json"
     files["summary"].write_text(json.dumps({
@@ -259,14 +262,55 @@ def _finish(bench, result: dict, config: dict, validated: dict, out: Path, folde
         "start_loss": outcome.start_loss, "fitted_loss": outcome.fitted_loss,
         "start": outcome.start, "fitted": outcome.fitted, "warnings": outcome.warnings,
         "trials": result["trials"], "spent": result["spent"], "optimizer": result["optimizer"],
+        "references": outcome.references,
     }, indent=1, default=float) + "\n")  # fmt: skip
     files["report"] = out / "report.md"
     files["report"].write_text(_report(outcome, bench, result))
     return outcome
 
 
+WARN_LENGTH = 0.03  # m: a fitted bone this far from the labels' reference is warned about
+
+
+def _references(bench, fitted_sk) -> dict:
+    """Per bone, the reference length from the recordings' labels (the mean over the
+    recordings that give one; :mod:`tracker.body.reference_lengths`) and the fitted one."""
+    from tracker.body.reference_lengths import (
+        BONES,
+        labeled_trajectories,
+        reference_lengths,
+        subject_references,
+        template_segment,
+    )
+
+    per = {b: [] for b in BONES}
+    methods, sides = {}, {}
+    for rec in bench.recordings:
+        if rec.truth is None or not rec.truth.marker_names:
+            continue
+        refs = reference_lengths(labeled_trajectories(rec))
+        for bone, ref in subject_references(refs).items():
+            methods[bone] = ref.method
+            sides[bone] = next(r for r in refs if r.bone == bone and r.side == "L")
+            if np.isfinite(ref.length):
+                per[bone].append(ref.length)
+    out = {}
+    for bone, lengths in per.items():
+        seg = template_segment(fitted_sk.template, sides[bone]) if bone in sides else None
+        if not lengths or seg is None:
+            continue
+        out[bone] = {"reference": float(np.mean(lengths)), "recordings": len(lengths),
+                     "fitted": float(fitted_sk.lengths[seg]), "method": methods[bone]}  # fmt: skip
+    return out
+
+
 def _warnings(o: FitOutcome) -> list[str]:
     w = []
+    for bone, r in o.references.items():
+        if abs(r["fitted"] - r["reference"]) > WARN_LENGTH:
+            w.append(f"fitted {bone} {100 * r['fitted']:.1f} cm, but the labels give "
+                     f"{100 * r['reference']:.1f} cm ({r['method']}): the fit is not "
+                     "anatomical there")  # fmt: skip
     if o.validated.get("is_start"):
         w.append("no incumbent of the run beats the start template on all recordings; the "
                  "start template is returned as the fit")  # fmt: skip
@@ -309,6 +353,19 @@ def _report(o: FitOutcome, bench, result: dict) -> str:
     lines += ["| parameter | start | fitted | ratio |", "|---|---|---|---|"]
     for (n, v), v0 in zip(params.items(), start, strict=True):
         lines.append(f"| {n} | {v0:.4f} | {v:.4f} | {v / v0:.3f} |")
+    if o.references:
+        lines += [
+            "",
+            "Fitted bones against references from the labels alone (cm):",
+            "",
+            "| bone | reference | fitted | difference | method |",
+            "|---|---|---|---|---|",
+        ]
+        for bone, r in o.references.items():
+            lines.append(
+                f"| {bone} | {100 * r['reference']:.1f} | {100 * r['fitted']:.1f} | "
+                f"{100 * (r['fitted'] - r['reference']):+.1f} | {r['method']} |"
+            )
     if o.warnings:
         lines += ["", "## Warnings", "", *[f"- {w}" for w in o.warnings]]
     rel = {k: p.relative_to(o.out) for k, p in o.files.items() if k != "report"}

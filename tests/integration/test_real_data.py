@@ -183,13 +183,17 @@ def test_cli_validates_each_file_with_the_fit_that_covers_it_and_the_template(tm
     code = main(["validate-real", "--folder", str(tmp_path / "c3d"),
                  "--fits", str(tmp_path / "fits")])  # fmt: skip
     tables = capsys.readouterr().out.split("\n\n")
-    assert code == 0 and len(tables) == 2
+    assert code == 0 and len(tables) == 4  # scores, fit against template, bones, methods
     rows = tables[0].splitlines()[2:]
     assert rows[0].startswith(f"| {SMALL} | 0 | human_male_fitted | {FRAMES[SMALL]} |")
     assert rows[1].startswith(f"| {SMALL} | 0 | human_male | {FRAMES[SMALL]} |")
     compared = tables[1].splitlines()  # the fit against the template it started from
     assert compared[0].startswith("| file | seed | Eq. 4 loss |") and len(compared) == 3
     assert compared[2].startswith(f"| {SMALL} | 0 | ")
+    bones = tables[2].splitlines()  # the fit's bones against the references from the labels
+    assert bones[0].startswith("Bone lengths against references from the labels alone")
+    assert [r.split(" | ")[1] for r in bones[3:]] == ["thigh", "shank", "upper_arm", "forearm"]
+    assert tables[3].startswith("- thigh: functional: sphere fit")
 
 
 def test_a_fits_folder_without_fit_outputs_is_refused_by_name(tmp_path, capsys):
@@ -217,3 +221,26 @@ def test_several_seeds_give_a_row_each_and_a_table_of_mean_and_range(tmp_path, c
     assert [r.split(" | ")[1] for r in rows] == ["0", "1"]
     assert spread[0].startswith("| file | seeds | purity, mean (min-max) |")
     assert spread[2].startswith(f"| {SMALL} | 0,1 | ")
+
+
+def test_references_from_the_real_labels_are_anatomical_where_given(real_data):
+    """Every bone the labels give a reference for lies within adult ranges (a sphere fit
+    over too small a range of motion gave a 15-cm upper arm before the range rule)."""
+    from tracker.body.reference_lengths import (
+        labeled_trajectories,
+        reference_lengths,
+        subject_references,
+    )
+    from tracker.io.c3d import read_c3d
+
+    plausible = {"thigh": (0.33, 0.50), "shank": (0.33, 0.50), "upper_arm": (0.24, 0.36),
+                 "forearm": (0.21, 0.33)}  # fmt: skip
+    given = 0
+    for path in sorted(real_data.glob("*.c3d")):
+        for bone, ref in subject_references(reference_lengths(labeled_trajectories(
+                read_c3d(path)))).items():  # fmt: skip
+            if math.isfinite(ref.length):
+                given += 1
+                lo, hi = plausible[bone]
+                assert lo <= ref.length <= hi, (path.stem, bone, ref.length)
+    assert given >= 12  # of 24: the others are refused for a small range or unequal sides

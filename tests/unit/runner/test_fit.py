@@ -25,3 +25,24 @@ def test_a_racing_plugin_starts_a_fit_of_several_recordings_from_the_template():
     }
     assert _optimizer_options("tests.runner_plugins:RacingOptimizer", 1) == {}
     assert _optimizer_options("random", 2) == {}
+
+
+def test_a_fitted_bone_far_from_the_labels_reference_is_warned_about():
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from runner.fit import FitOutcome, _references, _warnings
+    from tracker.synthetic.simulate import simulate_recording
+
+    rec = simulate_recording("male", 0, "small", 0, markerset="dense")
+    tpl = rec.truth.skeleton().template
+    thigh = tpl.parameter_names.index("length_thigh")
+    b = tpl.default_parameters()
+    b[thigh] *= 1.5  # a fit with a thigh half as long again
+    o = FitOutcome(out=None, status="finished")
+    o.references = _references(SimpleNamespace(recordings=[rec]), tpl.skeleton(b))
+    assert {"thigh", "shank", "forearm"} <= set(o.references)
+    warned = [w for w in _warnings(o) if "the labels give" in w]
+    assert len(warned) == 1 and warned[0].startswith("fitted thigh")
+    assert np.isclose(o.references["thigh"]["fitted"], b[thigh])
