@@ -309,7 +309,8 @@ def _validate_real(args) -> int:
         for name in json.loads(summary.read_text())["recordings"]:
             fitted[name] = skeleton
     rows = validate_real(folder, lambda stem: fitted.get(stem, default), seed=args.seed,
-                         baseline=default if fitted else None)  # fmt: skip
+                         baseline=default if fitted else None,
+                         lingering=args.lingering)  # fmt: skip
     if args.json:
         for row in rows:
             print(json.dumps(row, default=float))
@@ -503,6 +504,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, nargs="+", default=[0],
                    help="shuffle and degradation seeds; with several, a table of each "
                    "score's mean and range follows (default 0)")  # fmt: skip
+    p.add_argument("--lingering", type=int, default=0,
+                   help="also this many ghosts that drift near the body for the whole take "
+                   "(default 0)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="one JSON object per file and seed")
     p.set_defaults(func=_validate_real)
 

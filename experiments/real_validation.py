@@ -18,7 +18,7 @@ import numpy as np
 
 from tracker.body.template import Skeleton
 from tracker.io.c3d import UNIT_SCALE, read_c3d
-from tracker.synthetic.degrade import ADDED_GHOST, degrade
+from tracker.synthetic.degrade import ADDED_GHOST, LINGERING_GHOST, degrade
 from tracker.tracking import evaluate as ev
 from tracker.tracking.track import track
 
@@ -49,11 +49,14 @@ def validate_file(
     seed: int = 0,
     occlusion_share: float = 0.10,
     ghosts_per_frame: int = 2,
+    lingering: int = 0,
 ) -> dict:
     """Scores of one file (keys in :func:`format_table`; shares are 0..1, NaN: not
-    applicable). ``seed`` drives both the shuffle and the degradation."""
+    applicable). ``seed`` drives both the shuffle and the degradation; ``lingering``
+    ghosts stay near the body for the whole take (:func:`degrade`)."""
     path = Path(path)
-    rec = degrade(read_c3d(path, seed=seed), occlusion_share, ghosts_per_frame, seed=seed)
+    rec = degrade(read_c3d(path, seed=seed), occlusion_share, ghosts_per_frame, seed=seed,
+                  lingering=lingering)  # fmt: skip
     res = track(rec, skeleton)
     lab, ids, pts, off = rec.truth.labels, res.identities, rec.points, rec.offsets
     reinit = int(res.reinitializations)
@@ -75,6 +78,7 @@ def validate_file(
         "loss": res.loss,
         "identities": int(res.n_markers),
         "added_ghost_unlabeled": ev.ghost_unlabeled_share(lab, ids, ADDED_GHOST),
+        "lingering_ghost_unlabeled": ev.ghost_unlabeled_share(lab, ids, LINGERING_GHOST),
         "file_ghost_unlabeled": ev.ghost_unlabeled_share(lab, ids, -1),
         "file_ghost_unlabeled_by_label": _by_ghost_label(path, rec, ids),
         "copy_unlabeled": ev.copy_unlabeled_share(lab, ids, pts, off),
@@ -88,6 +92,7 @@ def validate_real(
     occlusion_share: float = 0.10,
     ghosts_per_frame: int = 2,
     baseline: Skeleton | None = None,
+    lingering: int = 0,
 ) -> list[dict]:
     """:func:`validate_file` for every ``*.c3d`` in ``folder`` (sorted by name) and every
     seed (one or several; rows by file, then seed).
@@ -109,9 +114,10 @@ def validate_real(
         else:
             sk = skeleton_for(path.stem)
         for one in [seed] if isinstance(seed, int) else seed:
-            rows.append(validate_file(path, sk, one, occlusion_share, ghosts_per_frame))
+            how = (occlusion_share, ghosts_per_frame, lingering)
+            rows.append(validate_file(path, sk, one, *how))
             if baseline is not None and sk is not baseline:
-                rows.append(validate_file(path, baseline, one, occlusion_share, ghosts_per_frame))
+                rows.append(validate_file(path, baseline, one, *how))
     return rows
 
 
@@ -184,6 +190,7 @@ _COLUMNS = (  # key, header, format
     ("loss", "Eq. 4 loss", "{:.4f}"),
     ("identities", "identities", "{}"),
     ("added_ghost_unlabeled", "added ghosts unlabeled", "{:.1%}"),
+    ("lingering_ghost_unlabeled", "lingering ghosts unlabeled", "{:.1%}"),
     ("copy_unlabeled", "copy not a 2nd marker", "{:.1%}"),
     ("file_ghost_unlabeled_by_label", "file ghosts unlabeled (literal)", None),
 )
@@ -215,6 +222,7 @@ SPREAD = (  # key, header, format of mean, min and max
     ("frames_without_loss", "frames not lost", "{:.1%}"),
     ("reinitializations", "re-inits", "{:.0f}"),
     ("loss", "Eq. 4 loss", "{:.4f}"),
+    ("added_ghost_unlabeled", "added ghosts unlabeled", "{:.1%}"),
 )
 
 

@@ -24,6 +24,11 @@ ghost-frames, about; ``meta["degrade"]["ghost_frames"]`` has the counts):
   10 to 60 frames;
 * ``speck`` (20%): one frame, anywhere in the cloud's bounding box padded by 0.3 m.
 
+Lingering ghosts (``lingering``, label -3, on top of the ``ghosts_per_frame``): points that
+stay near the body for the whole take, as a stray reflective object or a marker that fell
+off does. Each keeps 15 to 50 cm from the body's centre and drifts slowly (a smooth random
+walk, about 2 cm/s), seen in 95% of frames.
+
 Finally every frame is shuffled again. Same input and seed, same output.
 """
 
@@ -37,9 +42,13 @@ from bonebench.errors import RecordingError
 from tracker.io.recording import Recording
 from tracker.tracking.evaluate import COPY_TOL, copy_pairs
 
-__all__ = ["ADDED_GHOST", "GHOST_KINDS", "degrade"]
+__all__ = ["ADDED_GHOST", "GHOST_KINDS", "LINGERING_GHOST", "degrade"]
 
 ADDED_GHOST = -2
+LINGERING_GHOST = -3
+LINGER_DISTANCE = (0.15, 0.5)  # m from the body's centre
+LINGER_SPEED = 0.02  # m/s, the drift's typical speed
+LINGER_SEEN = 0.95  # share of frames a lingering ghost is seen in
 GHOST_KINDS = ("reflection", "static", "speck")
 _KIND_P = (0.12, 0.04, 0.84)  # per new ghost; lifetimes make the shares above
 
@@ -51,6 +60,7 @@ def degrade(
     seed: int = 0,
     burst_s: tuple[float, float] = (0.1, 1.0),
     tolerance: float = 0.002,
+    lingering: int = 0,
 ) -> Recording:
     """A copy of ``recording`` with occlusion bursts and ghosts (module docstring).
 
@@ -86,10 +96,15 @@ def degrade(
 
     keep = ~drop
     ghosts, kinds = _ghosts(rng, recording, keep, ghosts_per_frame)
-    counts = np.bincount(frame_of[keep], minlength=n_t) + ghosts_per_frame
     pts = np.concatenate([recording.points[keep], ghosts.reshape(-1, 3)])
     lab = np.concatenate([labels[keep], np.full(n_t * ghosts_per_frame, ADDED_GHOST)])
     frame = np.concatenate([frame_of[keep], np.repeat(np.arange(n_t), ghosts_per_frame)])
+    if lingering:
+        l_frame, l_pts = _lingering(rng, recording, keep, lingering)
+        pts = np.concatenate([pts, l_pts])
+        lab = np.concatenate([lab, np.full(len(l_pts), LINGERING_GHOST)])
+        frame = np.concatenate([frame, l_frame])
+    counts = np.bincount(frame, minlength=n_t)
     order = np.lexsort((rng.random(len(pts)), frame))
     meta = dict(recording.meta)
     meta["degrade"] = {
@@ -101,6 +116,8 @@ def degrade(
         "copies_hidden": int(drop[~marker].sum()),
         "ghosts_per_frame": int(ghosts_per_frame),
         "ghost_frames": {k: int(np.sum(kinds == i)) for i, k in enumerate(GHOST_KINDS)},
+        "lingering": int(lingering),
+        "lingering_frames": int(np.sum(lab == LINGERING_GHOST)),
     }
     return Recording(
         points=np.ascontiguousarray(pts[order]),
@@ -170,6 +187,39 @@ def _ghosts(rng, recording, keep, per_frame):
             kinds[t, g] = k
             slot_left[g] -= 1
     return ghosts, kinds
+
+
+def _lingering(rng, recording, keep, n):
+    """Frames and positions of ``n`` lingering ghosts (module docstring): each a smooth
+    random walk of the offset from the body's centre, kept 15 to 50 cm from it."""
+    points, offsets = recording.points, recording.offsets
+    n_t = len(offsets) - 1
+    dt = 1.0 / recording.rate
+    frames, pts = [], []
+    centre = np.zeros(3)
+    centres = np.zeros((n_t, 3))
+    for t in range(n_t):  # the body's centre, held through empty frames
+        cloud = points[offsets[t] : offsets[t + 1]][keep[offsets[t] : offsets[t + 1]]]
+        if len(cloud):
+            centre = cloud.mean(axis=0)
+        centres[t] = centre
+    lo, hi = LINGER_DISTANCE
+    for _ in range(n):
+        d = rng.normal(size=3)
+        off = d / np.linalg.norm(d) * rng.uniform(lo, hi)
+        vel = np.zeros(3)
+        for t in range(n_t):
+            # velocity: a slow Ornstein-Uhlenbeck process (time constant 2 s)
+            vel += -vel * dt / 2.0 + rng.normal(0.0, LINGER_SPEED * np.sqrt(dt), 3)
+            off = off + vel * dt
+            r = np.linalg.norm(off)
+            if not lo <= r <= hi:
+                off *= np.clip(r, lo, hi) / r
+                vel *= -0.5
+            if rng.random() < LINGER_SEEN:
+                frames.append(t)
+                pts.append(centres[t] + off)
+    return np.array(frames, dtype=np.int64), np.array(pts).reshape(-1, 3)
 
 
 def _new_ghost(rng, cloud, cloud_lab, centre):

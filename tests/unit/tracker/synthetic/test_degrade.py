@@ -160,3 +160,23 @@ def test_needs_ground_truth_and_sane_settings(clean):
         degrade(bare)
     with pytest.raises(ValueError):
         degrade(clean, occlusion_share=1.0)
+
+
+def test_lingering_ghosts_stay_near_the_body_all_take_and_drift_slowly():
+    from tracker.synthetic.degrade import LINGERING_GHOST
+
+    out = degrade(_recording(n_t=1000), 0.1, 2, seed=3, lingering=2)
+    seen, gaps, steps, last = 0, [], [], None
+    for t in range(out.n_frames):
+        lab, pts = out.frame_labels(t), out.frame(t)
+        body = pts[lab >= -1].mean(axis=0)  # the kept cloud, its file ghosts too
+        rel = pts[lab == LINGERING_GHOST] - body
+        seen += len(rel)
+        gaps.extend(np.linalg.norm(rel, axis=1))
+        if last is not None and len(rel) == 2 and len(last) == 2:
+            steps.extend(np.min(np.linalg.norm(rel[:, None] - last[None], axis=2), axis=1))
+        last = rel
+    assert 0.9 * 2000 <= seen <= 2000
+    assert 0.15 - 1e-9 <= np.min(gaps) and np.max(gaps) <= 0.5 + 1e-9
+    assert np.median(steps) < 0.002  # m per frame at 100 Hz, against the body: a slow drift
+    assert out.meta["degrade"]["lingering_frames"] == seen
