@@ -265,6 +265,7 @@ def _labeling_row(job: tuple) -> dict:
         "restarts": res.reinitializations,
         "named_right": float(np.mean(named == rec.truth.marker_segment[labels[on_marker]])),
         "labeled": labeled_share(labels, ids),
+        "ghosts_labeled": float(np.mean(ids[labels < 0] >= 0)) if np.any(labels < 0) else 0.0,
     }
 
 
@@ -282,7 +283,8 @@ def bench_labeling(
     accuracy, root within 5 cm), not only seed 0's twelve that the tests check: tracker
     changes move single misses from one recording to another, so judge them on many.
     Also the share of labeled marker observations the labeled output names for their true
-    segment (``named_right``) and the share of marker observations labeled (``labeled``).
+    segment (``named_right``), the share of marker observations labeled (``labeled``) and
+    of the simulator's ghost observations labeled (``ghosts_labeled``).
     ``markerset`` simulates the recordings with that set of markers (``dense``,
     ``lowerbody``, a file) and tracks them told the set (``told``) or not; ``rate``
     simulates them at that frame rate (Hz; default 100). ``body``: the
@@ -322,6 +324,9 @@ def bench_labeling(
         labeled = np.array([r["labeled"] for r in mine.values()])
         out[f"{ds}_labeled_mean"] = round(float(labeled.mean()), 4)
         out[f"{ds}_labeled_min"] = round(float(labeled.min()), 4)
+        ghosts = np.array([r["ghosts_labeled"] for r in mine.values()])
+        out[f"{ds}_ghosts_labeled_mean"] = round(float(ghosts.mean()), 4)
+        out[f"{ds}_ghosts_labeled_max"] = round(float(ghosts.max()), 4)
         out[f"{ds}_misses"] = [
             f"seed {s} recording {i}: accuracy {r['accuracy']:.4f}, root {r['root_within_5cm']:.4f}"
             for (s, i), r in sorted(mine.items())
