@@ -60,6 +60,13 @@ class Benchmark(ABC):
         """Instance names (for the skeleton benchmark: recordings); one by default."""
         return ("default",)
 
+    def _fidelity_space(self) -> ConfigurationSpace:
+        """The fidelities (HPOBench's ``fidelity_space``), each at its highest by default;
+        none by default. A fidelity named ``instances`` is handled here: an evaluation
+        over all instances uses the first that many. Others reach :meth:`_evaluate` as
+        its ``fidelity`` keyword."""
+        return ConfigurationSpace()
+
     # ----- the public, validated interface ----------------------------------------------
     def configuration_space(self, seed: int | None = None) -> ConfigurationSpace:
         space = self._space()
@@ -99,19 +106,54 @@ class Benchmark(ABC):
             raise ConfigurationError(f"{self.name}: {exc}") from None
         return values
 
-    def evaluate(self, config, instance: str | None = None, seed: int | None = None) -> Evaluation:
+    def fidelity_space(self, seed: int | None = None) -> ConfigurationSpace:
+        space = self._fidelity_space()
+        if seed is not None:
+            space.seed(seed)
+        return space
+
+    def check_fidelity(self, fidelity: dict | None) -> dict:
+        """Every fidelity of the space, at ``fidelity``'s value or its default (the highest);
+        one :class:`ConfigurationError` naming what is unknown or out of range."""
+        space = self._fidelity_space()
+        given = dict(fidelity or {})
+        unknown = sorted(set(given) - set(space.keys()))
+        if unknown:
+            raise ConfigurationError(f"{self.name}: unknown fidelities {unknown}; known: "
+                                     f"{sorted(space.keys())}")  # fmt: skip
+        out = {}
+        for name, hp in space.items():
+            v = given.get(name, hp.default_value)
+            if not hp.lower <= v <= hp.upper:
+                raise ConfigurationError(f"{self.name}: fidelity {name}={v!r} outside "
+                                         f"[{hp.lower}, {hp.upper}]")  # fmt: skip
+            out[name] = v
+        return out
+
+    def evaluate(
+        self,
+        config,
+        instance: str | None = None,
+        seed: int | None = None,
+        fidelity: dict | None = None,
+    ) -> Evaluation:
         """Loss, cost and info of ``config`` on ``instance``; with no instance, the mean loss
-        over all instances (Eq. 12) and the summed cost."""
+        over all instances (Eq. 12) and the summed cost. ``fidelity`` (names of
+        :meth:`fidelity_space`; missing ones at their highest) evaluates cheaper."""
         values = self.check_configuration(config)
         if instance is not None and instance not in self.instances:
             raise ConfigurationError(
                 f"{self.name}: unknown instance {instance!r}; known: {', '.join(self.instances)}"
             )
+        fid = self.check_fidelity(fidelity)
         todo = self.instances if instance is None else (instance,)
+        if instance is None and "instances" in fid:
+            todo = todo[: int(fid["instances"])]
+        rest = {k: v for k, v in fid.items() if k != "instances"}
         results = {}
         for inst in todo:
             cpu0, wall0 = time.process_time(), time.perf_counter()
-            ev = self._evaluate(values, inst, seed)
+            ev = self._evaluate(values, inst, seed, **({"fidelity": rest} if rest else {}))
             info = {**ev.info, "cpu_time": time.process_time() - cpu0}
             info["wall_time"] = time.perf_counter() - wall0
             results[inst] = Evaluation(float(ev.loss), float(ev.cost), info)

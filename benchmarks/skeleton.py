@@ -13,6 +13,7 @@ frames tracked: deterministic, machine-independent, the budget axis.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ConfigSpace import ConfigurationSpace, Float, Integer
@@ -147,15 +148,33 @@ class SkeletonBenchmark(Benchmark):
                 params.append(Integer(self.start_parameter(rec.name), (lo, hi), default=manual))
         return ConfigurationSpace(space=params)
 
-    def _evaluate(self, values, instance, seed):
+    def _fidelity_space(self):
+        """``frames``: the share of each recording's scored frame range tracked, from its
+        start (the tracker works frame by frame, so a prefix is scored exactly as it is in
+        the full recording); ``instances``: how many of the recordings (the first ones).
+        The cost stays the frames tracked."""
+        params = [Float("frames", (0.05, 1.0), default=1.0)]
+        if len(self.recordings) > 1:
+            n = len(self.recordings)
+            params.append(Integer("instances", (1, n), default=n))
+        return ConfigurationSpace(space=params)
+
+    def _evaluate(self, values, instance, seed, fidelity=None):
         b = [values[n] for n in self.template.parameter_names]
         try:
             skeleton = self.template.skeleton(b)
         except ValueError as exc:
             raise ConfigurationError(f"{self.name}: {exc}") from None
         rec = self._by_name[instance]
-        result = track(rec, skeleton, start_frame=self._start(values, rec),
-                       objective=self.objective, markerset=self.markerset)  # fmt: skip
+        start = self._start(values, rec)
+        frame_range = None
+        if fidelity and fidelity.get("frames", 1.0) < 1.0:
+            first = min(self._manual(rec), rec.n_frames - 1)
+            end = first + max(1, math.ceil(fidelity["frames"] * (rec.n_frames - first)))
+            end = max(end, start + 1)
+            rec, frame_range = rec.head(end), (first, end)
+        result = track(rec, skeleton, start_frame=start, objective=self.objective,
+                       frame_range=frame_range, markerset=self.markerset)  # fmt: skip
         info = {
             **{f"mean_{k}": v for k, v in result.components.items()},
             "frames": result.frames_tracked,

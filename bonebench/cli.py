@@ -189,9 +189,10 @@ def _bench(args) -> int:
     takes = {"tracker": {"body", "profile", "skeletons", "study"},
              "landscape": {"body", "profile", "dirs", "seed", "oracle"},
              "labeling": {"body", "markerset", "untold", "rate"},
+             "fidelity": {"body", "profile", "skeletons", "seed", "radius"},
              "scaling": {"plot"}}  # fmt: skip
     given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "seed", "oracle", "plot",
-                         "markerset", "untold", "rate")
+                         "markerset", "untold", "rate", "radius")
              if getattr(args, k) not in (None, False)}  # fmt: skip
     wrong = sorted(given - takes.get(args.what, set()))
     if wrong:
@@ -206,6 +207,14 @@ def _bench(args) -> int:
         out = landscape(**options, progress=not args.json)
         if args.json:
             print(json.dumps(out))
+        return 0
+    if args.what == "fidelity":
+        from experiments.fidelity import fidelity_ranking
+
+        options = {"bodies": bodies, "profile": args.profile, "n_skeletons": args.skeletons,
+                   "seed": args.seed, "radius": args.radius}  # fmt: skip
+        _print(fidelity_ranking(**{k: v for k, v in options.items() if v is not None}),
+               args.json)  # fmt: skip
         return 0
     if args.what == "scaling":
         from experiments.bench_scaling import bench_scaling
@@ -415,6 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
             "landscape",
             "optimizers",
             "scaling",
+            "fidelity",
         ],
     )
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
@@ -445,6 +455,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="labeling: simulate the recordings at this frame rate (Hz)",
     )
+    p.add_argument("--radius", type=float, default=None,
+                   help="fidelity: skeletons around the truth at this log-radius, not "
+                   "from the whole box")  # fmt: skip
     p.add_argument("--untold", action="store_true",
                    help="labeling: track a --markerset's recordings with the template's "
                    "counts, not told the set")  # fmt: skip

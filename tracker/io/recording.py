@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -141,6 +141,21 @@ class Recording:
         out[order[1:][same]] = True
         out.setflags(write=False)
         return out
+
+    def head(self, n_frames: int) -> Recording:
+        """The first ``n_frames`` frames (and their ground truth): what a tracker that
+        stops there sees."""
+        if not 1 <= n_frames <= self.n_frames:
+            raise RecordingError(f"{self.name}: head of {n_frames} frames outside "
+                                 f"1..{self.n_frames}")  # fmt: skip
+        end = int(self.offsets[n_frames])
+        truth = self.truth
+        if truth is not None:
+            per_frame = {k: getattr(truth, k)[:n_frames] for k in ("root", "quaternions")
+                         if getattr(truth, k) is not None}  # fmt: skip
+            truth = replace(truth, labels=truth.labels[:end], **per_frame)
+        return Recording(self.points[:end], self.offsets[: n_frames + 1], self.rate,
+                         self.name, self.meta, truth)  # fmt: skip
 
     @classmethod
     def from_frames(cls, frames, rate: float, **kwargs) -> Recording:

@@ -107,3 +107,36 @@ def test_a_marker_set_benchmark_simulates_with_the_set_tracks_told_it_and_names_
 def test_a_marker_set_that_does_not_fit_the_template_is_refused_at_once():
     with pytest.raises(ValueError, match="is not in template 'sheep'"):
         SkeletonBenchmark("sheep", profile="small", markerset="dense")
+
+
+# ----- fidelities ----------------------------------------------------------------------
+def test_a_frames_fidelity_scores_a_prefix_exactly_as_the_full_track_scores_it(tiny):
+    from tracker.tracking.track import ALPHA, TERMS, track
+
+    cfg = tiny.configuration_space().get_default_configuration()
+    inst = tiny.instances[0]
+    rec = tiny._by_name[inst]
+    full = track(rec, tiny.template.skeleton([cfg[n] for n in tiny.template.parameter_names]))
+    ev = tiny.evaluate(cfg, instance=inst, fidelity={"frames": 0.25})
+    m = int(np.ceil(0.25 * len(full.terms["fhat"])))
+    prefix = sum(a * np.mean(full.terms[k][:m]) for a, k in zip(ALPHA, TERMS, strict=True))
+    assert ev.loss == pytest.approx(prefix, rel=1e-12)
+    assert ev.cost < 0.3 * full.frames_tracked
+
+
+def test_cost_grows_with_each_fidelity_and_the_default_is_the_full_evaluation(tiny):
+    cfg = tiny.configuration_space().get_default_configuration()
+    costs = [tiny.evaluate(cfg, fidelity={"frames": f}).cost for f in (0.1, 0.5, 1.0)]
+    assert costs[0] < costs[1] < costs[2] == tiny.evaluate(cfg).cost
+    one = tiny.evaluate(cfg, fidelity={"instances": 1})
+    assert one.cost < costs[2] and one.loss == tiny.evaluate(cfg, instance=tiny.instances[0]).loss
+
+
+def test_an_unknown_or_out_of_range_fidelity_is_refused_by_name(tiny):
+    from benchmarks.base import ConfigurationError
+
+    cfg = tiny.configuration_space().get_default_configuration()
+    with pytest.raises(ConfigurationError, match="unknown fidelities \\['epochs'\\]"):
+        tiny.evaluate(cfg, fidelity={"epochs": 3})
+    with pytest.raises(ConfigurationError, match="fidelity frames=1.5 outside"):
+        tiny.evaluate(cfg, fidelity={"frames": 1.5})
