@@ -222,7 +222,6 @@ SPREAD = (  # key, header, format of mean, min and max
     ("frames_without_loss", "frames not lost", "{:.1%}"),
     ("reinitializations", "re-inits", "{:.0f}"),
     ("loss", "Eq. 4 loss", "{:.4f}"),
-    ("added_ghost_unlabeled", "added ghosts unlabeled", "{:.1%}"),
 )
 
 
