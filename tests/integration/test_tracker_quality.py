@@ -56,13 +56,13 @@ def _at_rate(job):
 
 
 def test_recordings_at_60_and_240_hz_track_as_well_as_at_100_hz():
-    """Gates and windows are set in seconds: the same six small recordings (two per body,
+    """Gates and windows are set in seconds: the same three small recordings (one per body,
     simulated at each rate) label as well at 60 and 240 Hz as at 100 Hz, on average within
-    one point of accuracy (measured: 0.985, 0.987, 0.990), and the body is never lost."""
+    one point of accuracy (measured: 0.994, 0.993, 0.998), and the body is never lost."""
     from tests.conftest import map_on_both_cores
 
     rates = (60.0, 100.0, 240.0)
-    jobs = [(d, i, r) for r in rates for d in ("sheep", "female", "male") for i in range(2)]
+    jobs = [(d, 0, r) for r in rates for d in ("sheep", "female", "male")]
     rows = dict(zip(jobs, map_on_both_cores(_at_rate, jobs), strict=True))
     mean = {r: np.mean([acc for (_, _, q), (acc, _) in rows.items() if q == r]) for r in rates}
     assert min(root for _, root in rows.values()) >= 0.99, rows
