@@ -1,7 +1,7 @@
 """Stage 2 of bonebench: the tracker as a black box behind one benchmark interface, and
 cheap analytic benchmarks. Benchmarks know the tracker; they know nothing of optimizers."""
 
-from benchmarks.analytic import Branin, Hartmann6, ShiftedQuadratic
+from benchmarks.analytic import Branin, Hartmann6, MultiFidelityBranin, ShiftedQuadratic
 from benchmarks.base import Benchmark, ConfigurationError, Evaluation
 from benchmarks.skeleton import SkeletonBenchmark
 
@@ -11,6 +11,7 @@ __all__ = [
     "ConfigurationError",
     "Evaluation",
     "Hartmann6",
+    "MultiFidelityBranin",
     "ShiftedQuadratic",
     "SkeletonBenchmark",
 ]

@@ -13,7 +13,7 @@ from ConfigSpace import ConfigurationSpace, Float
 
 from benchmarks.base import Benchmark, Evaluation
 
-__all__ = ["Branin", "Hartmann6", "ShiftedQuadratic"]
+__all__ = ["Branin", "Hartmann6", "MultiFidelityBranin", "ShiftedQuadratic"]
 
 
 class Branin(Benchmark):
@@ -28,6 +28,29 @@ class Branin(Benchmark):
         b, c, t = 5.1 / (4 * np.pi**2), 5.0 / np.pi, 1.0 / (8 * np.pi)
         f = (x2 - b * x1**2 + c * x1 - 6.0) ** 2 + 10.0 * (1 - t) * np.cos(x1) + 10.0
         return Evaluation(float(f), 1.0)
+
+
+def _branin(x1: float, x2: float, b: float, c: float, t: float) -> float:
+    return (x2 - b * x1**2 + c * x1 - 6.0) ** 2 + 10.0 * (1 - t) * np.cos(x1) + 10.0
+
+
+class MultiFidelityBranin(Branin):
+    """Branin with a fidelity ``budget`` in [0.1, 1] that biases its coefficients (the
+    multi-fidelity Branin of Kandasamy et al. 2017, one fidelity for all three:
+    b - 0.01 (1 - z), c - 0.1 (1 - z), t + 0.05 (1 - z)); at budget 1 it is Branin. The
+    cost is the budget. Deterministic, so multi-fidelity optimizers can be tested fast."""
+
+    name = "branin-mf"
+
+    def _fidelity_space(self):
+        return ConfigurationSpace(space=[Float("budget", (0.1, 1.0), default=1.0)])
+
+    def _evaluate(self, values, instance, seed, fidelity=None):
+        z = 1.0 if not fidelity else fidelity["budget"]
+        b = 5.1 / (4 * np.pi**2) - 0.01 * (1 - z)
+        c = 5.0 / np.pi - 0.1 * (1 - z)
+        t = 1.0 / (8 * np.pi) + 0.05 * (1 - z)
+        return Evaluation(float(_branin(values["x1"], values["x2"], b, c, t)), float(z))
 
 
 class Hartmann6(Benchmark):

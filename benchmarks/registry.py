@@ -19,6 +19,7 @@ ENTRY_POINT_GROUP = "bonebench.benchmarks"
 BUILTIN = {
     "skeleton": "benchmarks.skeleton:SkeletonBenchmark",
     "branin": "benchmarks.analytic:Branin",
+    "branin-mf": "benchmarks.analytic:MultiFidelityBranin",
     "hartmann6": "benchmarks.analytic:Hartmann6",
     "shifted-quadratic": "benchmarks.analytic:ShiftedQuadratic",
 }

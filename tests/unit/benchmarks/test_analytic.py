@@ -46,3 +46,19 @@ def test_no_instance_means_the_mean_over_instances():
 def test_unknown_instance_is_a_clear_error():
     with pytest.raises(ConfigurationError, match="unknown instance 'q9'"):
         ShiftedQuadratic(n_instances=2).evaluate({"x0": 0, "x1": 0, "x2": 0}, instance="q9")
+
+
+def test_multi_fidelity_branin_is_branin_at_full_budget_and_nears_it_as_the_budget_grows():
+    from benchmarks.analytic import Branin, MultiFidelityBranin
+
+    mf, plain = MultiFidelityBranin(), Branin()
+    rng = np.random.default_rng(0)
+    points = [
+        {"x1": float(rng.uniform(-5, 10)), "x2": float(rng.uniform(0, 15))} for _ in range(20)
+    ]
+    for p in points:
+        assert mf.evaluate(p).loss == plain.evaluate(p).loss
+        gaps = [abs(mf.evaluate(p, fidelity={"budget": z}).loss - plain.evaluate(p).loss)
+                for z in (0.1, 0.5, 0.9)]  # fmt: skip
+        assert gaps[0] >= gaps[1] >= gaps[2]
+    assert mf.evaluate(points[0], fidelity={"budget": 0.25}).cost == 0.25
