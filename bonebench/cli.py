@@ -41,17 +41,14 @@ def _simulate(args) -> int:
 
 
 def _fits_markerset(markerset: str, template: str) -> bool:
-    from bonebench.errors import TemplateError
+    """Whether every segment the set names is one of the template's."""
     from tracker.body.markerset import load_markerset
     from tracker.body.template import load_template
 
-    try:
-        load_markerset(markerset, load_template(template))
-    except TemplateError as exc:
-        if "is not in template" in str(exc):
-            return False
-        raise
-    return True
+    tpl = load_template(template)
+    if markerset == "standard":
+        return True
+    return set(load_markerset(markerset).segments) <= set(tpl.segment_names)
 
 
 def _markerset(args) -> int:

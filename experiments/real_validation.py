@@ -321,10 +321,10 @@ def reference_rows(
     (:mod:`tracker.body.reference_lengths`), the template's and the fit's length, and
     whether the fit is within :data:`LENGTH_BAR` of the reference."""
     from tracker.body.reference_lengths import (
+        bone_length,
         labeled_trajectories,
         reference_lengths,
         subject_references,
-        template_segment,
     )
 
     rows = []
@@ -332,11 +332,7 @@ def reference_rows(
         refs = reference_lengths(labeled_trajectories(read_c3d(path)))
         fitted = skeleton_for(path.stem)
         for bone, ref in subject_references(refs).items():
-            side = next(r for r in refs if r.bone == bone and r.side == "L")
-            seg = template_segment(fitted.template, side)
-            fit_len = float(fitted.lengths[seg]) if seg is not None else math.nan
-            seg0 = template_segment(template.template, side)
-            tpl_len = float(template.lengths[seg0]) if seg0 is not None else math.nan
+            fit_len, tpl_len = bone_length(fitted, bone), bone_length(template, bone)
             rows.append({
                 "file": path.stem, "bone": bone, "reference": ref.length, "left": ref.left,
                 "right": ref.right, "method": ref.method, "expected_error": ref.expected_error,

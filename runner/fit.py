@@ -277,30 +277,28 @@ def _references(bench, fitted_sk) -> dict:
     recordings that give one; :mod:`tracker.body.reference_lengths`) and the fitted one."""
     from tracker.body.reference_lengths import (
         BONES,
+        bone_length,
         labeled_trajectories,
         reference_lengths,
         subject_references,
-        template_segment,
     )
 
     per = {b: [] for b in BONES}
-    methods, sides = {}, {}
+    methods = {}
     for rec in bench.recordings:
         if rec.truth is None or not rec.truth.marker_names:
             continue
-        refs = reference_lengths(labeled_trajectories(rec))
-        for bone, ref in subject_references(refs).items():
+        for bone, ref in subject_references(reference_lengths(labeled_trajectories(rec))).items():
             methods[bone] = ref.method
-            sides[bone] = next(r for r in refs if r.bone == bone and r.side == "L")
             if np.isfinite(ref.length):
                 per[bone].append(ref.length)
     out = {}
     for bone, lengths in per.items():
-        seg = template_segment(fitted_sk.template, sides[bone]) if bone in sides else None
-        if not lengths or seg is None:
+        fitted = bone_length(fitted_sk, bone)
+        if not lengths or not np.isfinite(fitted):
             continue
         out[bone] = {"reference": float(np.mean(lengths)), "recordings": len(lengths),
-                     "fitted": float(fitted_sk.lengths[seg]), "method": methods[bone]}  # fmt: skip
+                     "fitted": fitted, "method": methods[bone]}  # fmt: skip
     return out
 
 

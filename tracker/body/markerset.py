@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from bonebench.errors import TemplateError
+from tracker.body.template import builtin_or_file
 
 __all__ = [
     "MARKERSET_DIR",
@@ -140,9 +141,7 @@ def load_markerset(name_or_path: str | Path, template=None) -> MarkerSet:
         if template is None:
             raise MarkerSetError("the standard marker set is a template's own: give a template")
         return markerset_from_template(template)
-    path = Path(name_or_path)
-    if not path.suffix and (MARKERSET_DIR / f"{name_or_path}.toml").exists():
-        path = MARKERSET_DIR / f"{name_or_path}.toml"
+    path = builtin_or_file(name_or_path, MARKERSET_DIR)
     if not path.is_file():
         raise MarkerSetError(
             f"{name_or_path}: no such marker-set file or built-in marker set "

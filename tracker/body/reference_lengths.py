@@ -39,6 +39,7 @@ __all__ = [
     "reference_lengths",
     "sphere_centre",
     "SubjectReference",
+    "bone_length",
     "subject_references",
     "template_segment",
 ]
@@ -254,11 +255,18 @@ def subject_references(refs: list[ReferenceLength]) -> dict[str, SubjectReferenc
     return out
 
 
-def template_segment(template, ref: ReferenceLength) -> int | None:
-    """Index of the template's segment that ``ref`` is the reference for, None if none."""
-    s = ref.side.lower()
-    for pattern in TEMPLATE_SEGMENT[ref.bone]:
-        name = pattern.format(s=s)
+def template_segment(template, bone: str, side: str = "L") -> int | None:
+    """Index of the template's segment for ``bone`` (one of :data:`BONES`) on ``side``,
+    None if the template has none."""
+    for pattern in TEMPLATE_SEGMENT[bone]:
+        name = pattern.format(s=side.lower())
         if name in template.segment_names:
             return template.segment_names.index(name)
     return None
+
+
+def bone_length(skeleton, bone: str) -> float:
+    """``skeleton``'s length of ``bone`` (its left segment; the templates are symmetric),
+    NaN if its template has no such segment."""
+    seg = template_segment(skeleton.template, bone)
+    return float(skeleton.lengths[seg]) if seg is not None else float("nan")

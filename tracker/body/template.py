@@ -258,12 +258,19 @@ def builtin_templates() -> list[str]:
     return sorted(p.stem for p in TEMPLATE_DIR.glob("*.toml"))
 
 
+def builtin_or_file(name_or_path: str | Path, folder: Path) -> Path:
+    """``folder/<name>.toml`` when ``name_or_path`` is a bare name shipped there, else the
+    path as given (which may not exist)."""
+    path = Path(name_or_path)
+    if not path.suffix and (folder / f"{name_or_path}.toml").exists():
+        return folder / f"{name_or_path}.toml"
+    return path
+
+
 def load_template(name_or_path: str | Path) -> Template:
     """Load and validate a template by built-in name (``"sheep"``) or by file path (``.toml``,
     or ``.asf`` imported with the defaults of :func:`tracker.body.asf.read_asf`)."""
-    path = Path(name_or_path)
-    if not path.suffix and (TEMPLATE_DIR / f"{name_or_path}.toml").exists():
-        path = TEMPLATE_DIR / f"{name_or_path}.toml"
+    path = builtin_or_file(name_or_path, TEMPLATE_DIR)
     if not path.exists():
         raise TemplateError(
             f"{name_or_path}: no such template file or built-in template "

@@ -18,7 +18,14 @@ from tracker.body.template import Skeleton
 from tracker.io.recording import Recording
 from tracker.tracking.evaluate import joint_positions
 
-__all__ = ["bvh_parents", "marker_names", "marker_segments", "write_bvh", "write_labeled_c3d"]
+__all__ = [
+    "bvh_parents",
+    "marker_names",
+    "marker_segments",
+    "side_votes",
+    "write_bvh",
+    "write_labeled_c3d",
+]
 
 MM = 1000.0  # C3D points are written in millimetres
 CM = 100.0  # BVH offsets and positions are written in centimetres
@@ -32,6 +39,17 @@ def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[in
     each frame (:func:`tracker.kernels.geometry.nearest_side`). By the capsule distance the tracker
     attaches with, markers near a joint were often named for the bone across it (README,
     "Commands", on ``--out labeled.c3d``)."""
+    votes = side_votes(recording, result, skeleton, result.identities)
+    return {i: int(v.argmax()) for i, v in enumerate(votes) if v.any()}
+
+
+def side_votes(
+    recording: Recording, result, skeleton: Skeleton, keys: np.ndarray, n_keys: int | None = None
+) -> np.ndarray:
+    """(n_keys, n_segments), by default n_keys = max key + 1: for each key (one per
+    observation, -1: none), how many of
+    its observations lie on each segment's cylinder side in the tracked pose of their frame
+    (:func:`tracker.kernels.geometry.nearest_side`), over the tracked frames."""
     from tracker.body.model import SkeletonArrays
     from tracker.kernels.geometry import nearest_side
     from tracker.kernels.kinematics import forward_kinematics
@@ -39,19 +57,18 @@ def marker_segments(recording: Recording, result, skeleton: Skeleton) -> dict[in
     arr = SkeletonArrays.from_skeleton(skeleton)
     ns, nb = arr.n_segments, arr.n_bodies
     rot, start, end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
-    ids = result.identities
-    votes: dict[int, np.ndarray] = {}
+    n_keys = int(keys.max(initial=-1)) + 1 if n_keys is None else n_keys
+    votes = np.zeros((n_keys, ns), dtype=np.int64)
     for t in range(result.start_frame, recording.n_frames):
         lo, hi = recording.offsets[t], recording.offsets[t + 1]
-        here = np.flatnonzero(ids[lo:hi] >= 0)
+        here = np.flatnonzero(keys[lo:hi] >= 0)
         if len(here) == 0 or not np.all(np.isfinite(result.root[t])):
             continue
         forward_kinematics(result.root[t], result.quaternions[t], arr.parent, arr.body,
-                                   arr.bones, rot, start, end)  # fmt: skip
+                           arr.bones, rot, start, end)  # fmt: skip
         for k in here:
-            seg = nearest_side(recording.points[lo + k], start, end, arr.widths)
-            votes.setdefault(int(ids[lo + k]), np.zeros(ns, dtype=np.int64))[seg] += 1
-    return {i: int(v.argmax()) for i, v in sorted(votes.items())}
+            votes[keys[lo + k], nearest_side(recording.points[lo + k], start, end, arr.widths)] += 1
+    return votes
 
 
 def marker_names(recording: Recording, result, skeleton: Skeleton) -> dict[int, str]:

@@ -15,11 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracker.body.markerset import MarkerSet
-from tracker.body.model import SkeletonArrays
 from tracker.body.template import Skeleton
+from tracker.io.export import side_votes
 from tracker.io.recording import Recording
-from tracker.kernels.geometry import nearest_side
-from tracker.kernels.kinematics import forward_kinematics
 
 __all__ = ["DerivedMarkerSet", "derive_markerset"]
 
@@ -56,22 +54,7 @@ def derive_markerset(
 
         result = track(recording, skeleton)
     tpl = skeleton.template
-    arr = SkeletonArrays.from_skeleton(skeleton)
-    ns, nb = arr.n_segments, arr.n_bodies
-    rot, start, end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
-    votes = np.zeros((len(truth.marker_names), ns), dtype=np.int64)
-    for t in range(result.start_frame, recording.n_frames):
-        if not np.all(np.isfinite(result.root[t])):
-            continue
-        lo, hi = recording.offsets[t], recording.offsets[t + 1]
-        labels = truth.labels[lo:hi]
-        if not np.any(labels >= 0):
-            continue
-        forward_kinematics(result.root[t], result.quaternions[t], arr.parent, arr.body,
-                           arr.bones, rot, start, end)  # fmt: skip
-        for k in np.flatnonzero(labels >= 0):
-            s = nearest_side(recording.points[lo + k], start, end, arr.widths)
-            votes[labels[k], s] += 1
+    votes = side_votes(recording, result, skeleton, truth.labels, len(truth.marker_names))
     segments: dict[str, list[str]] = {s: [] for s in tpl.segment_names}
     out = DerivedMarkerSet(MarkerSet(name, {}, template=tpl.name))
     for m, marker in enumerate(truth.marker_names):

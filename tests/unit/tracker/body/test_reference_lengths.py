@@ -35,7 +35,7 @@ def test_references_of_a_simulated_dense_set_are_near_its_true_bones():
     sk = rec.truth.skeleton()
     refs = reference_lengths(labeled_trajectories(rec))
     for r in refs:
-        true = sk.lengths[template_segment(sk.template, r)]
+        true = sk.lengths[template_segment(sk.template, r.bone, r.side)]
         # the simulator's joint markers sit 4 to 6% of a bone from its joint, on the skin
         assert abs(r.length - true) < 0.045, (r.name, r.length, true)
 
