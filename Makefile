@@ -8,9 +8,13 @@ STUDY  ?= default
 
 .PHONY: install test lint smoke reproduce bench fit-real clean
 
-$(STAMP): pyproject.toml
+# DEHB 0.1.2 (the newest) declares numpy<2, which would take numpy back a major version;
+# its code runs on numpy 2 (the plugin contract checks it), so it is installed without its
+# dependencies, all ours already but loguru (optimizers/differential_hyperband.py).
+$(STAMP): pyproject.toml Makefile
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test]" --config-settings editable_mode=compat
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps "dehb==0.1.2" "loguru>=0.5.3"
 	touch $(STAMP)
 
 install: $(STAMP)

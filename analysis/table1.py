@@ -34,6 +34,9 @@ OPTIMIZER_LABELS = {
     "skopt-gp": "skopt GP",
     "skopt-gp-lcb": "skopt GP (LCB)",
     "random": "Random",
+    "hyperband": "Hyperband",
+    "smac-mf": "SMAC (MF)",
+    "dehb": "DEHB",
 }
 MISSING = "-"
 

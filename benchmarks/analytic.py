@@ -52,6 +52,9 @@ class MultiFidelityBranin(Branin):
         t = 1.0 / (8 * np.pi) + 0.05 * (1 - z)
         return Evaluation(float(_branin(values["x1"], values["x2"], b, c, t)), float(z))
 
+    def _nominal_cost(self, config, instance, fidelity):
+        return float(fidelity.get("budget", 1.0))
+
 
 class Hartmann6(Benchmark):
     name = "hartmann6"

@@ -145,11 +145,7 @@ class Benchmark(ABC):
             raise ConfigurationError(
                 f"{self.name}: unknown instance {instance!r}; known: {', '.join(self.instances)}"
             )
-        fid = self.check_fidelity(fidelity)
-        todo = self.instances if instance is None else (instance,)
-        if instance is None and "instances" in fid:
-            todo = todo[: int(fid["instances"])]
-        rest = {k: v for k, v in fid.items() if k != "instances"}
+        todo, rest = self._plan(instance, fidelity)
         results = {}
         for inst in todo:
             cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -171,10 +167,34 @@ class Benchmark(ABC):
             },
         )
 
-    def nominal_cost(self, config: dict, instance: str) -> float:
-        """What evaluating ``config`` on ``instance`` costs when it runs through; a crashed
-        evaluation is charged this (as much as it would have cost, no more), so a run of
-        crashes still spends its budget."""
+    def _plan(self, instance, fidelity) -> tuple[tuple[str, ...], dict]:
+        """The instances an evaluation runs, and the fidelities that reach
+        :meth:`_evaluate` (all but ``instances``)."""
+        fid = self.check_fidelity(fidelity)
+        todo = self.instances if instance is None else (instance,)
+        if instance is None and "instances" in fid:
+            todo = todo[: int(fid["instances"])]
+        return todo, {k: v for k, v in fid.items() if k != "instances"}
+
+    def reduces(self, fidelity: dict | None) -> bool:
+        """Whether losses at ``fidelity`` differ from the full ones on the instances
+        evaluated: any fidelity but ``instances`` below its highest (fewer instances give
+        each one's full loss)."""
+        _, rest = self._plan(None, fidelity)
+        space = self._fidelity_space()
+        return any(v < space[k].upper for k, v in rest.items())
+
+    def nominal_cost(
+        self, config: dict, instance: str | None, fidelity: dict | None = None
+    ) -> float:
+        """What evaluating ``config`` on ``instance`` (None: on all, as :meth:`evaluate`)
+        at ``fidelity`` costs when it runs through; a crashed evaluation is charged this (as
+        much as it would have cost, no more), so a run of crashes still spends its budget."""
+        todo, rest = self._plan(instance, fidelity)
+        return float(sum(self._nominal_cost(config, i, rest) for i in todo))
+
+    def _nominal_cost(self, config: dict, instance: str, fidelity: dict) -> float:
+        """The cost of one instance at ``fidelity`` (its fidelities but ``instances``)."""
         return 1.0
 
     @property

@@ -170,8 +170,7 @@ class SkeletonBenchmark(Benchmark):
         frame_range = None
         if fidelity and fidelity.get("frames", 1.0) < 1.0:
             first = min(self._manual(rec), rec.n_frames - 1)
-            end = first + max(1, math.ceil(fidelity["frames"] * (rec.n_frames - first)))
-            end = max(end, start + 1)
+            end = self._prefix_end(rec, fidelity["frames"], start)
             rec, frame_range = rec.head(end), (first, end)
         result = track(rec, skeleton, start_frame=start, objective=self.objective,
                        frame_range=frame_range, markerset=self.markerset)  # fmt: skip
@@ -190,9 +189,17 @@ class SkeletonBenchmark(Benchmark):
         start = values.get(self.start_parameter(rec.name), self.start_at)
         return self._manual(rec) if start is None else int(start)
 
-    def nominal_cost(self, config, instance):
-        """The frames from the start frame to the end: what tracking would have covered
-        (a start frame that is no frame of the recording counts as the manual one)."""
+    def _prefix_end(self, rec: Recording, share: float, start: int) -> int:
+        """End of the scored range's first ``share`` (the ``frames`` fidelity), past the
+        start frame."""
+        first = min(self._manual(rec), rec.n_frames - 1)
+        end = first + max(1, math.ceil(share * (rec.n_frames - first)))
+        return max(end, start + 1)
+
+    def _nominal_cost(self, config, instance, fidelity):
+        """The frames from the start frame to the end (of the ``frames`` fidelity's prefix):
+        what tracking would have covered (a start frame that is no frame of the recording
+        counts as the manual one)."""
         rec = self._by_name[instance]
         try:
             start = self._start(config, rec)
@@ -200,7 +207,10 @@ class SkeletonBenchmark(Benchmark):
             start = self._manual(rec)
         if not 0 <= start < rec.n_frames:
             start = self._manual(rec)
-        return float(rec.n_frames - start)
+        end = rec.n_frames
+        if fidelity.get("frames", 1.0) < 1.0:
+            end = self._prefix_end(rec, fidelity["frames"], start)
+        return float(end - start)
 
     @property
     def meta(self):

@@ -11,8 +11,13 @@ registry instead of testing names): ``chooses_instances = True`` if the optimize
 instance of each trial itself; otherwise the runner evaluates every instance and tells the
 mean (Eq. 12). ``racing = True`` if it races challengers against an incumbent across
 instances (SMAC's intensification); a racing optimizer accepts ``include_default=True``,
-which starts the race from the space's default. ``incumbent()`` defaults to the best
-configuration told so far.
+which starts the race from the space's default. ``multi_fidelity = True`` if it picks a
+fidelity for each trial (``Trial.fidelity``, names and values of the benchmark's fidelity
+space, which the runner hands it as ``fidelity_space``; Hyperband and its kin,
+:mod:`optimizers.multi_fidelity`). ``incumbent()`` defaults to the best configuration told
+so far; for a multi-fidelity optimizer, the best of those told at the highest fidelity any
+trial has reached (a loss at a lower fidelity is no estimate of the full one), or of all
+(``incumbent_selection = "any_budget"``, DEHB's rule).
 The public ``ask``/``tell`` live here and validate (a NaN or infinite loss, an unknown
 trial, a configuration outside the space are clear errors), so no plugin can skip the
 checks; a crashed evaluation never reaches a plugin as ``inf`` (see :meth:`Optimizer.tell`).
@@ -59,6 +64,9 @@ class Trial:
     config: dict
     instance: str | None = None
     extra: dict = field(default_factory=dict, compare=False)  # the plugin's own bookkeeping
+    # a multi-fidelity optimizer's fidelity: {name: value} of the benchmark's fidelity
+    # space (the ones not named stay at their highest); None: full fidelity
+    fidelity: dict | None = None
 
 
 class Optimizer(ABC):
@@ -69,6 +77,8 @@ class Optimizer(ABC):
     primary_import: str | None = None
     chooses_instances: bool = False  # picks each trial's instance (else scored on all)
     racing: bool = False  # races against an incumbent; accepts include_default=True
+    multi_fidelity: bool = False  # picks each trial's fidelity (needs a fidelity space)
+    incumbent_selection: str = "highest_observed_budget"  # or "any_budget" (see incumbent)
 
     @classmethod
     def primary_distribution(cls) -> str | None:
@@ -77,10 +87,14 @@ class Optimizer(ABC):
         lib = cls.primary_import
         return _distributions().get(lib, [lib])[0] if lib else None
 
-    def __init__(self, space: ConfigurationSpace, instances=("default",), seed: int = 0, **options):
+    def __init__(self, space: ConfigurationSpace, instances=("default",), seed: int = 0,
+                 fidelity_space: ConfigurationSpace | None = None, **options):  # fmt: skip
+        """``fidelity_space``: the benchmark's fidelities (``Benchmark.fidelity_space``),
+        given to a multi-fidelity optimizer; others ignore it."""
         if not isinstance(seed, int):
             raise OptimizerError(f"{self.name}: seed must be an int, got {seed!r}")
         self.space = space
+        self.fidelity_space = fidelity_space
         self.instances = tuple(instances)
         self.seed = seed
         self.options = options
@@ -110,6 +124,8 @@ class Optimizer(ABC):
             ) from None
         if trial.instance is not None and trial.instance not in self.instances:
             raise OptimizerError(f"{self.name}: suggested unknown instance {trial.instance!r}")
+        if trial.fidelity is not None:
+            self._check_fidelity(trial.fidelity)
         self._next_id += 1
         self._pending[trial.id] = trial
         return trial
@@ -136,15 +152,47 @@ class Optimizer(ABC):
         self._history.append((trial, loss))
         self._tell(trial, loss, dict(info or {}))
 
+    def _check_fidelity(self, fidelity: dict) -> None:
+        space = self.fidelity_space
+        if not self.multi_fidelity or space is None:
+            raise OptimizerError(
+                f"{self.name}: suggested fidelity {fidelity} without declaring "
+                "multi_fidelity = True (or was given no fidelity space)"
+            )
+        for name, value in fidelity.items():
+            if name not in space:
+                raise OptimizerError(f"{self.name}: suggested unknown fidelity {name!r}; known: "
+                                     f"{sorted(space.keys())}")  # fmt: skip
+            hp = space[name]
+            if not isinstance(value, int | float) or not hp.lower <= value <= hp.upper:
+                raise OptimizerError(f"{self.name}: fidelity {name}={value!r} outside "
+                                     f"[{hp.lower}, {hp.upper}]")  # fmt: skip
+
     def incumbent(self) -> dict | None:
-        """Best configuration so far (lowest mean loss over what was told of it)."""
-        by_config: dict[tuple, list[float]] = {}
+        """Best configuration so far (lowest mean loss over what was told of it); for a
+        multi-fidelity optimizer, per fidelity, and by its ``incumbent_selection``: among
+        those told at the highest fidelity reached (``"highest_observed_budget"``) or at any
+        (``"any_budget"``)."""
+        by_config: dict[tuple, list[float]] = {}  # (configuration, fidelity) -> losses
         configs = {}
         for trial, loss in self._history:
-            key = tuple(sorted(trial.config.items()))
+            level = _fidelity_level(trial.fidelity, self.fidelity_space)
+            key = (tuple(sorted(trial.config.items())), level if self.multi_fidelity else ())
             by_config.setdefault(key, []).append(loss)
             configs[key] = trial.config
         if not by_config:
             return None
+        if self.multi_fidelity and self.incumbent_selection == "highest_observed_budget":
+            top = max(level for _, level in by_config)
+            by_config = {k: v for k, v in by_config.items() if k[1] == top}
         best = min(by_config, key=lambda k: sum(by_config[k]) / len(by_config[k]))
         return dict(configs[best])
+
+
+def _fidelity_level(fidelity: dict | None, space: ConfigurationSpace | None) -> tuple:
+    """A trial's fidelity as comparable values (every fidelity of the space, in name order,
+    the ones not named at their highest)."""
+    if space is None:
+        return ()
+    given = fidelity or {}
+    return tuple(float(given.get(n, space[n].upper)) for n in sorted(space.keys()))

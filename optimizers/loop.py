@@ -23,13 +23,16 @@ class Step:
 
 def optimize(benchmark, optimizer, budget: float, evaluation_seed: int = 0) -> list[Step]:
     """Ask, evaluate, tell until the summed cost reaches ``budget``. An optimizer that
-    chooses instances gets its instance evaluated; any other gets the mean over all."""
+    chooses instances gets its instance evaluated; any other gets the mean over all, at the
+    trial's fidelity (a multi-fidelity optimizer must have been made with the benchmark's
+    ``fidelity_space``)."""
     steps, spent = [], 0.0
     while spent < budget:
         t0 = time.process_time()
         trial = optimizer.ask()
         ask_time = time.process_time() - t0
-        ev = benchmark.evaluate(trial.config, instance=trial.instance, seed=evaluation_seed)
+        ev = benchmark.evaluate(trial.config, instance=trial.instance, seed=evaluation_seed,
+                                fidelity=trial.fidelity)  # fmt: skip
         t0 = time.process_time()
         optimizer.tell(trial, ev.loss, ev.info)
         spent += ev.cost

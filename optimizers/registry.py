@@ -42,6 +42,9 @@ BUILTIN_MODULES = {
     "smac-ucb": "optimizers.smac",
     "spearmint": "optimizers.spearmint",
     "spearmint-ucb": "optimizers.spearmint",
+    "hyperband": "optimizers.smac_hyperband",
+    "smac-mf": "optimizers.smac_hyperband",
+    "dehb": "optimizers.differential_hyperband",
 }
 
 

@@ -31,7 +31,8 @@ from optimizers.registry import register
 MAX_LEAF_NODES = 2**14
 
 
-def _unused_target(config, instance, seed=0):  # ask/tell only; SMAC never calls it
+def ask_tell_only(config, instance=None, seed=0, budget=None):
+    """The target function SMAC's facades require; driven by ask/tell, SMAC never calls it."""
     raise RuntimeError("SMAC is driven by ask/tell here")
 
 
@@ -75,7 +76,7 @@ class SMAC(Optimizer):
         }
         extra = {k: v for k, v in extra.items() if v is not None}
         self._smac = HPO(
-            scenario, _unused_target, intensifier=intensifier, overwrite=True, logging_level=40,
+            scenario, ask_tell_only, intensifier=intensifier, overwrite=True, logging_level=40,
             **extra,
         )  # fmt: skip
         self._infos: dict[int, TrialInfo] = {}

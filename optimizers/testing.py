@@ -24,7 +24,7 @@ import math
 from importlib.metadata import PackageNotFoundError, version
 
 import pytest
-from ConfigSpace import Float, Integer
+from ConfigSpace import ConfigurationSpace, Float, Integer
 from ConfigSpace.hyperparameters import IntegerHyperparameter
 
 from benchmarks.analytic import Branin
@@ -40,7 +40,8 @@ SEEDS = (1_234_567_891, 2_061_111_111)  # two seeds as the runner draws them (31
 
 class ContractBenchmark(Branin):
     """Branin in ``x1`` and ``x2``, plus a log-scale float (as bone parameters are) and an
-    integer (as start frames are), on two instances (as recordings are)."""
+    integer (as start frames are), on two instances (as recordings are), with a fidelity
+    ``budget`` (as the share of frames is) that a multi-fidelity optimizer is given."""
 
     name = "contract"
 
@@ -53,10 +54,15 @@ class ContractBenchmark(Branin):
         space.add([Float("scale", (0.5, 2.0), log=True), Integer("start", (0, 40))])
         return space
 
-    def _evaluate(self, values, instance, seed):
+    def _fidelity_space(self):
+        return ConfigurationSpace(space=[Float("budget", (0.1, 1.0), default=1.0)])
+
+    def _evaluate(self, values, instance, seed, fidelity=None):
         branin = super()._evaluate(values, instance, seed).loss
         penalty = abs(math.log(values["scale"])) + values["start"] / 40
-        return Evaluation(branin + penalty + self.instances.index(instance), 1.0)
+        budget = fidelity["budget"] if fidelity else 1.0
+        loss = branin + penalty + self.instances.index(instance) + (1.0 - budget)
+        return Evaluation(loss, budget)
 
 
 BENCHMARK = ContractBenchmark()
@@ -73,18 +79,26 @@ def run(optimizer, trials: int = TRIALS, crashed=CRASHED) -> list[dict]:
         if k in crashed:
             loss, info = crash_loss(worst), {}
         else:
-            evaluation = BENCHMARK.evaluate(trial.config, instance=trial.instance)
+            evaluation = BENCHMARK.evaluate(trial.config, instance=trial.instance,
+                                            fidelity=trial.fidelity)  # fmt: skip
             loss, info = evaluation.loss, evaluation.info
         optimizer.tell(trial, loss, info)
         worst = loss if worst is None else max(worst, loss)
         records.append(
-            {"config": trial.config, "instance": trial.instance, "told_loss": loss, "info": info}
-        )
+            {"config": trial.config, "instance": trial.instance, "fidelity": trial.fidelity,
+             "told_loss": loss, "info": info}
+        )  # fmt: skip
     return records
 
 
 def _suggestions(records) -> list[tuple]:
-    return [(r["config"], r["instance"]) for r in records]
+    return [(r["config"], r["instance"], r["fidelity"]) for r in records]
+
+
+def makes_multi_fidelity(make_optimizer) -> bool:
+    """Whether the factory (a class, or a ``functools.partial`` of one) makes a
+    multi-fidelity optimizer, which is given the benchmark's fidelity space."""
+    return bool(getattr(getattr(make_optimizer, "func", make_optimizer), "multi_fidelity", False))
 
 
 def _value_problem(name, hp, value) -> str | None:
@@ -115,13 +129,17 @@ class OptimizerContract:
     @pytest.fixture
     def make_optimizer(self):
         """The factory of the optimizer under test: called as ``make_optimizer(space,
-        instances, seed=seed)``, it returns a new optimizer (the class itself does, or a
-        ``functools.partial`` of it with options)."""
+        instances, seed=seed)`` (plus ``fidelity_space=`` for a multi-fidelity optimizer),
+        it returns a new optimizer (the class itself does, or a ``functools.partial`` of it
+        with options)."""
         pytest.fail(f"{type(self).__name__} must override the make_optimizer fixture")
 
     @staticmethod
-    def _new(make_optimizer, seed=SEEDS[0]):
-        return make_optimizer(BENCHMARK.configuration_space(), BENCHMARK.instances, seed=seed)
+    def _new(make_optimizer, seed=SEEDS[0], **options):
+        if makes_multi_fidelity(make_optimizer):
+            options["fidelity_space"] = BENCHMARK.fidelity_space()
+        space = BENCHMARK.configuration_space()
+        return make_optimizer(space, BENCHMARK.instances, seed=seed, **options)
 
     # ----- suggestions ----------------------------------------------------------------------
     def test_every_suggestion_lies_in_the_space_as_plain_python_values(self, make_optimizer):
@@ -143,6 +161,27 @@ class OptimizerContract:
             assert instances == {None}, (
                 f"{optimizer.name} names instances {instances - {None}} without declaring "
                 "chooses_instances = True; the runner would score its trials on those only"
+            )
+
+    def test_a_trial_has_a_fidelity_exactly_when_the_optimizer_is_multi_fidelity(
+        self, make_optimizer
+    ):
+        optimizer = self._new(make_optimizer)
+        fidelities = [r["fidelity"] for r in run(optimizer)]
+        if optimizer.multi_fidelity:
+            space = BENCHMARK.fidelity_space()
+            problems = [
+                f"trial {k}: {f}"
+                for k, f in enumerate(fidelities)
+                if not f or any(_value_problem(n, space[n], v) for n, v in f.items())
+            ]
+            assert not problems, (
+                f"{optimizer.name} declares multi_fidelity, but these trials have no valid "
+                "fidelity: " + "; ".join(problems)
+            )
+        else:
+            assert fidelities == [None] * len(fidelities), (
+                f"{optimizer.name} suggests fidelities without declaring multi_fidelity = True"
             )
 
     # ----- seeds ----------------------------------------------------------------------------
@@ -190,9 +229,10 @@ class OptimizerContract:
         resumed = self._new(make_optimizer)
         for k, record in enumerate(trace):
             trial = resumed.ask()
-            assert (trial.config, trial.instance) == (record["config"], record["instance"]), (
-                f"replaying, trial {k} is {trial.config} on {trial.instance}, but the trace "
-                f"has {record['config']} on {record['instance']}"
+            recorded = (record["config"], record["instance"], record["fidelity"])
+            assert (trial.config, trial.instance, trial.fidelity) == recorded, (
+                f"replaying, trial {k} is {trial.config} on {trial.instance} at "
+                f"{trial.fidelity}, but the trace has {recorded}"
             )
             resumed.tell(trial, record["told_loss"], record["info"])
         assert resumed.incumbent() == original.incumbent(), "replayed, another incumbent"
@@ -238,5 +278,4 @@ class OptimizerContract:
         cls = type(self._new(make_optimizer))
         if not cls.racing:
             pytest.skip("the optimizer does not race: nothing to check")
-        space = BENCHMARK.configuration_space()
-        make_optimizer(space, BENCHMARK.instances, seed=SEEDS[0], include_default=True)
+        self._new(make_optimizer, include_default=True)

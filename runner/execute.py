@@ -17,8 +17,10 @@ Faults: an evaluation that raises (or returns a non-finite loss) is recorded wit
 ``crashed`` and told to the optimizer as the worst loss of the run so far (``1.0`` before
 any loss is known), with an empty info: the one crash rule (``optimizers.base.crash_loss``),
 documented on ``optimizers.Optimizer.tell``. It costs what the evaluation would have cost
-(``Benchmark.nominal_cost``: the frames from its start frame on), so the budget still
-runs out. An
+(``Benchmark.nominal_cost``: the frames from its start frame on, at the trial's
+fidelity), so the budget still runs out. A multi-fidelity optimizer's trial is evaluated at
+its fidelity, recorded with it (``fidelity``, and ``reduced`` when its loss is not the full
+one: the validation then does not reuse it). An
 optimizer that raises fails its run: the traceback goes to ``error.txt`` and
 ``result.json`` says ``failed``.
 
@@ -168,12 +170,14 @@ def _check_run_json(root: Path, spec: RunSpec, bench, records: list[dict], sessi
 def _replay(opt, records, folder):
     for rec in records:
         trial = opt.ask()
-        if trial.config != rec["config"] or trial.instance != rec["instance"]:
+        recorded = (rec["config"], rec["instance"], rec.get("fidelity"))
+        if (trial.config, trial.instance, trial.fidelity) != recorded:
             raise ReplayError(
                 f"{folder}: resuming, {opt.name} suggested {trial.config} on "
-                f"{trial.instance} as trial {trial.id}, but the trace recorded "
-                f"{rec['config']} on {rec['instance']}; the optimizer is not deterministic "
-                "for this seed, so the run cannot be resumed (its trace is kept as it is)"
+                f"{trial.instance} (fidelity {trial.fidelity}) as trial {trial.id}, but the "
+                f"trace recorded {rec['config']} on {rec['instance']} (fidelity "
+                f"{rec.get('fidelity')}); the optimizer is not deterministic for this seed, so "
+                "the run cannot be resumed (its trace is kept as it is)"
             )
         opt.tell(trial, rec["told_loss"], rec.get("info") or {})
 
@@ -206,9 +210,11 @@ def _execute(spec: RunSpec, root: Path, folder: Path, session: str | None) -> di
     try:
         _check_run_json(root, spec, bench, records, session)
         try:
-            opt = get_optimizer(spec.optimizer)(
+            cls = get_optimizer(spec.optimizer)
+            fidelity = {"fidelity_space": bench.fidelity_space()} if cls.multi_fidelity else {}
+            opt = cls(
                 bench.configuration_space(spec.seed), bench.instances, seed=spec.seed,
-                **spec.optimizer_options,
+                **fidelity, **spec.optimizer_options,
             )  # fmt: skip
             _replay(opt, records, folder)
         except ReplayError:
@@ -252,14 +258,14 @@ def _step(opt, bench, spec, crashed_loss) -> dict:
     ask_time = time.perf_counter() - t0
     cpu0, wall0 = time.process_time(), time.perf_counter()
     try:
-        ev = bench.evaluate(trial.config, instance=trial.instance, seed=spec.seed)
+        ev = bench.evaluate(trial.config, instance=trial.instance, seed=spec.seed,
+                            fidelity=trial.fidelity)  # fmt: skip
         loss, cost, info, status, error = ev.loss, ev.cost, ev.info, "ok", None
         if not math.isfinite(loss):
             raise ValueError(f"the benchmark returned a non-finite loss {loss}")
     except Exception as exc:  # recorded, penalised, and the run goes on
-        todo = bench.instances if trial.instance is None else (trial.instance,)
         loss, info, status = None, {}, "crashed"
-        cost = float(sum(bench.nominal_cost(trial.config, i) for i in todo))
+        cost = bench.nominal_cost(trial.config, trial.instance, trial.fidelity)
         error = f"{type(exc).__name__}: {exc}"
     cpu_time, wall_time = time.process_time() - cpu0, time.perf_counter() - wall0
     told = loss if loss is not None else crashed_loss
@@ -268,6 +274,8 @@ def _step(opt, bench, spec, crashed_loss) -> dict:
         "status": status, "loss": loss, "told_loss": told, "cost": cost,
         "components": _components(info) if info else {}, "info": info,
     }  # fmt: skip
+    if trial.fidelity is not None:  # a multi-fidelity trial; "reduced": not the full loss
+        rec.update(fidelity=trial.fidelity, reduced=bench.reduces(trial.fidelity))
     if error:
         rec["error"] = error
     t0 = time.perf_counter()
@@ -284,7 +292,8 @@ def _step(opt, bench, spec, crashed_loss) -> dict:
 
 def _summary(records, spec) -> dict:
     ok = [r for r in records if r["status"] == "ok"]
-    best = min(ok, key=lambda r: r["loss"]) if ok else None
+    full = [r for r in ok if not r.get("reduced")]  # a lower fidelity's loss is no full one
+    best = min(full, key=lambda r: r["loss"]) if full else None
     opt_time = sum(r["ask_time"] + r["tell_time"] for r in records)
     eval_time = sum(r["wall_time"] for r in records)
     return {

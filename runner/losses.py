@@ -73,7 +73,7 @@ class ValidatedLosses:
         if made_with is not None and made_with != self.identity(spec):
             return
         for r in records:
-            if r["status"] != "ok":
+            if r["status"] != "ok" or r.get("reduced"):  # a lower fidelity's loss: not Eq. 12's
                 continue
             ck = config_key(r["config"])
             if r["instance"] is not None:

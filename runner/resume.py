@@ -93,7 +93,8 @@ def check_last_evaluation(folder: Path, bench, spec: RunSpec, records: list[dict
     if last is None:
         return
     try:
-        loss = bench.evaluate(last["config"], instance=last["instance"], seed=spec.seed).loss
+        loss = bench.evaluate(last["config"], instance=last["instance"], seed=spec.seed,
+                              fidelity=last.get("fidelity")).loss  # fmt: skip
     except Exception as exc:  # a crash now where the trace has a loss is a mismatch too
         loss = f"{type(exc).__name__}: {exc}"
     if loss != last["loss"]:

@@ -196,9 +196,10 @@ def _describe(spec: RunSpec, r: dict) -> str:
         return f"{where}: FAILED: {r.get('error')}"
     share = r.get("optimizer_share")
     speed = r["spent"] / r["evaluation_time"] if r.get("evaluation_time") else 0.0
+    best = "none at full fidelity" if r["best_loss"] is None else f"{r['best_loss']:.5g}"
     return (
         f"{where}: {r['trials']} trials, {r['spent']:.0f} spent, best loss "
-        f"{r['best_loss']:.5g}, {r['crashed_evaluations']} crashed, optimizer time "
+        f"{best}, {r['crashed_evaluations']} crashed, optimizer time "
         f"{r['optimizer_time']:.1f} s ({100 * (share or 0):.0f}%), {speed:.0f} frames/s"
     )
 

@@ -65,7 +65,7 @@ class SlowQuadratic(ShiftedQuadratic):
 class CrashingSkeleton(SkeletonBenchmark):
     """The skeleton benchmark with a tracker that always fails."""
 
-    def _evaluate(self, values, instance, seed):
+    def _evaluate(self, values, instance, seed, fidelity=None):
         raise RuntimeError("simulated tracker failure")
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from benchmarks import Branin, Hartmann6
+from benchmarks.analytic import MultiFidelityBranin
 from optimizers import get_optimizer
 from optimizers.loop import optimize
 from tests.conftest import map_on_both_cores
@@ -55,3 +56,31 @@ def test_optimizer_beats_random_search_at_equal_budget(name, bench, budget):
     ours, rand = np.median(bests[name]), np.median(bests["random"])
     gap = bench.optimum - rand  # how far random search stays from the optimum
     assert ours < rand + 0.1 * gap  # closes at least a tenth of random search's gap
+
+
+# ----- multi-fidelity optimizers ------------------------------------------------------------
+MF_SEEDS = (0, 1, 2, 3, 4, 5)
+
+
+def _regret_of_incumbent(budget, name_seed):
+    """Branin's regret at the incumbent after ``budget`` (cost units: the fidelity's sum)
+    on the multi-fidelity Branin, scored at full fidelity."""
+    name, seed = name_seed
+    bench = MultiFidelityBranin()
+    cls = get_optimizer(name)
+    given = {"fidelity_space": bench.fidelity_space()} if cls.multi_fidelity else {}
+    opt = cls(bench.configuration_space(), bench.instances, seed=seed, **given)
+    optimize(bench, opt, budget)
+    return Branin().evaluate(opt.incumbent()).loss - Branin.optimum
+
+
+@pytest.mark.parametrize("name", ["hyperband", "smac-mf", "dehb"])
+def test_multi_fidelity_optimizer_beats_random_search_at_equal_cost(name):
+    """Random search evaluates at full fidelity only; at the same summed fidelity (30 full
+    evaluations' worth) the incumbent's median regret over six seeds is at most 0.9 times
+    random search's."""
+    jobs = [(n, s) for n in (name, "random") for s in MF_SEEDS]
+    out = map_on_both_cores(partial(_regret_of_incumbent, 30.0), jobs, {"PYTHONHASHSEED": "0"})
+    ours = np.median(out[: len(MF_SEEDS)])
+    rand = np.median(out[len(MF_SEEDS) :])
+    assert ours < 0.9 * rand, f"{name}: median regret {ours:.3f}, random search {rand:.3f}"

@@ -140,3 +140,16 @@ def test_an_unknown_or_out_of_range_fidelity_is_refused_by_name(tiny):
         tiny.evaluate(cfg, fidelity={"epochs": 3})
     with pytest.raises(ConfigurationError, match="fidelity frames=1.5 outside"):
         tiny.evaluate(cfg, fidelity={"frames": 1.5})
+
+
+def test_the_nominal_cost_at_a_fidelity_is_what_the_evaluation_there_costs(tiny):
+    cfg = dict(tiny.configuration_space().get_default_configuration())
+    for fidelity in ({"frames": 0.1}, {"frames": 0.5, "instances": 1}, None):
+        ev = tiny.evaluate(cfg, fidelity=fidelity)
+        assert tiny.nominal_cost(cfg, None, fidelity) == ev.cost
+
+
+def test_fewer_frames_reduce_the_loss_fewer_recordings_do_not(tiny):
+    assert tiny.reduces({"frames": 0.5})
+    assert not tiny.reduces({"instances": 1})
+    assert not tiny.reduces({"frames": 1.0}) and not tiny.reduces(None)
