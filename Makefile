@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 STUDY  ?= default
 
-.PHONY: install test lint smoke reproduce bench fit-real clean
+.PHONY: install test lint smoke reproduce reproduce-mf bench fit-real clean
 
 # DEHB 0.1.2 (the newest) declares numpy<2, which would take numpy back a major version;
 # its code runs on numpy 2 (the plugin contract checks it), so it is installed without its
@@ -40,6 +40,10 @@ smoke: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/bonebench run studies/$(STUDY).toml --results results/$(STUDY); status=$$?; \
 	$(BIN)/bonebench analyze results/$(STUDY) && exit $$status
+
+# The multi-fidelity optimizers against SMAC and TPE (studies/multifidelity.toml).
+reproduce-mf:
+	$(MAKE) reproduce STUDY=multifidelity
 
 bench: $(STAMP)
 	$(BIN)/bonebench bench tracker
