@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 STUDY  ?= default
 
-.PHONY: install test lint smoke reproduce reproduce-mf bench fit-real clean
+.PHONY: install test lint smoke reproduce reproduce-mf reproduce-surrogate bench fit-real clean
 
 # DEHB 0.1.2 (the newest) declares numpy<2, which would take numpy back a major version;
 # its code runs on numpy 2 (the plugin contract checks it), so it is installed without its
@@ -44,6 +44,12 @@ reproduce: $(STAMP)
 # The multi-fidelity optimizers against SMAC and TPE (studies/multifidelity.toml).
 reproduce-mf:
 	$(MAKE) reproduce STUDY=multifidelity
+
+# The default study's Eq. 4 sets on a surrogate learned from results/default (run
+# make reproduce first): studies/surrogate.toml.
+reproduce-surrogate: $(STAMP)
+	$(BIN)/bonebench surrogate build results/default --out results/surrogate.pkl
+	$(MAKE) reproduce STUDY=surrogate
 
 bench: $(STAMP)
 	$(BIN)/bonebench bench tracker

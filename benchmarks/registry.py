@@ -22,6 +22,7 @@ BUILTIN = {
     "branin-mf": "benchmarks.analytic:MultiFidelityBranin",
     "hartmann6": "benchmarks.analytic:Hartmann6",
     "shifted-quadratic": "benchmarks.analytic:ShiftedQuadratic",
+    "surrogate": "benchmarks.surrogate:SurrogateBenchmark",
 }
 
 

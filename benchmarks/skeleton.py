@@ -24,7 +24,7 @@ from tracker.io.recording import Recording, read_recording
 from tracker.synthetic.simulate import DATASETS, PROFILES, simulate_recording
 from tracker.tracking.track import track
 
-__all__ = ["SkeletonBenchmark"]
+__all__ = ["SkeletonBenchmark", "bone_space", "dataset_bone_space"]
 
 START_BEFORE, START_AFTER = 1000, 500
 
@@ -135,11 +135,7 @@ class SkeletonBenchmark(Benchmark):
         return "start_frame" if len(self.recordings) == 1 else f"start_frame:{instance}"
 
     def _space(self):
-        defaults = self.template.default_parameters()
-        params = [
-            Float(n, (0.5 * v, 2.0 * v), default=float(v), log=self.log_scale)
-            for n, v in zip(self.template.parameter_names, defaults, strict=True)
-        ]
+        params = list(bone_space(self.template, self.log_scale).values())
         if self.start_frame:
             for rec in self.recordings:
                 manual = self._manual(rec)
@@ -227,6 +223,28 @@ class SkeletonBenchmark(Benchmark):
             "start_at": self.start_at,
             "log_scale": self.log_scale,
         }
+
+
+def bone_space(template, log_scale: bool = False) -> ConfigurationSpace:
+    """The search box of a template's bone parameters: 0.5 to 2 times each default value
+    (paper, VI-A), on a linear or a log scale."""
+    defaults = template.default_parameters()
+    return ConfigurationSpace(space=[
+        Float(n, (0.5 * v, 2.0 * v), default=float(v), log=log_scale)
+        for n, v in zip(template.parameter_names, defaults, strict=True)
+    ])  # fmt: skip
+
+
+def dataset_bone_space(dataset: str, template: str | None = None, scale: float = 1.0,
+                       log_scale: bool = False) -> ConfigurationSpace:  # fmt: skip
+    """The search box of the benchmark of a simulated ``dataset`` (its own template, or
+    ``template``, times ``scale``), without simulating its recordings."""
+    tpl = load_template(template or DATASETS[dataset].template)
+    if scale != 1.0:
+        from tracker.body.template_file import scale_template
+
+        tpl = scale_template(tpl, scale)
+    return bone_space(tpl, log_scale)
 
 
 def _check_compatible(recordings: list[Recording]) -> None:

@@ -243,6 +243,41 @@ def _analyze(args) -> int:
     return 0
 
 
+def _surrogate(args) -> int:
+    from analysis.surrogate_build import build_surrogate
+
+    model = build_surrogate(args.results, holdout_seeds=args.holdout_seeds)
+    path = model.save(args.out)
+    sets = {n: {"trained_on": s.n_train, **s.faithfulness} for n, s in model.sets.items()}
+    if args.json:
+        print(json.dumps({"model": str(path), "holdout_seeds": args.holdout_seeds, "sets": sets}))
+        return 0
+    print(f"{path}: surrogates of {', '.join(sets)}")
+    for name, row in sets.items():
+        line = f"  {name}: {row['trained_on']} (configuration, recording) losses"
+        if "held_out" in row:
+            line += (f"; {row['held_out']} held out: Spearman {row['spearman']:.3f}, best "
+                     f"tenth {row['spearman_best_tenth']:.3f}, median relative error "
+                     f"{row['median_relative_error']:.3f}")  # fmt: skip
+        print(line)
+    return 0
+
+
+def _surrogate_compare(args) -> int:
+    from analysis.surrogate_build import ranking_agreement
+
+    rows = ranking_agreement(args.real, args.surrogate)
+    if args.json:
+        print(json.dumps(rows))
+        return 0
+    for name, row in rows.items():
+        order = " < ".join(row["surrogate"])
+        print(f"{name}: Kendall tau {row['kendall_tau']:.2f} over {row['optimizers']} "
+              f"optimizers; best {row['best_real']} (real), {row['best_surrogate']} "
+              f"(surrogate: {order})")  # fmt: skip
+    return 0
+
+
 def _run(args) -> int:
     from runner import load_study, run_study
 
@@ -519,6 +554,22 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default 0)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="one JSON object per file and seed")
     p.set_defaults(func=_validate_real)
+
+    p = sub.add_parser("surrogate", help="a surrogate benchmark learned from a study's results")
+    actions = p.add_subparsers(dest="action", required=True)
+    b = actions.add_parser("build", help="train the surrogate of each Eq. 4 set of RESULTS")
+    b.add_argument("results", help="a study's results folder, e.g. results/default")
+    b.add_argument("--out", required=True, help="the model file to write (a pickle)")
+    b.add_argument("--holdout-seeds", type=int, nargs="*", default=[],
+                   help="seed indices whose runs are left out and predicted: the model's "
+                   "faithfulness (default: none, train on all)")  # fmt: skip
+    b.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    b.set_defaults(func=_surrogate)
+    c = actions.add_parser("compare", help="Table I's ranking on the surrogate against the real")
+    c.add_argument("real", help="the real study's results folder (analyzed)")
+    c.add_argument("surrogate", help="the surrogate study's results folder (analyzed)")
+    c.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    c.set_defaults(func=_surrogate_compare)
 
     p = sub.add_parser("analyze", help="figures, tables and the report of a study's results")
     p.add_argument("results", help="a study's results folder, e.g. results/default")

@@ -14,7 +14,7 @@ import platform
 import time
 
 import numpy as np
-from ConfigSpace import ConfigurationSpace, Float
+from ConfigSpace import ConfigurationSpace
 
 __all__ = ["run_benchmark"]
 
@@ -32,14 +32,10 @@ TARGETS = {"spearmint": 2.0, "smac": 1.0, "tpe": 0.1}  # median ask, seconds (is
 
 def sheep_box() -> tuple[ConfigurationSpace, np.ndarray]:
     """The sheep benchmark's search box (0.5 to 2 times the template), without recordings."""
-    from tracker.body.template import load_template
+    from benchmarks.skeleton import dataset_bone_space
 
-    t = load_template("sheep")
-    d = np.asarray(t.default_parameters(), float)
-    space = ConfigurationSpace(
-        space=[Float(n, (0.5 * v, 2.0 * v)) for n, v in zip(t.parameter_names, d, strict=True)]
-    )
-    return space, d
+    space = dataset_bone_space("sheep")
+    return space, np.array([hp.default_value for hp in space.values()], float)
 
 
 def _loss(config, names, default):

@@ -20,7 +20,7 @@ from runner.objective import objective_identity
 from runner.study import RunSpec
 from runner.trace import read_trace
 
-__all__ = ["ValidatedLosses", "benchmark_key", "config_key"]
+__all__ = ["ValidatedLosses", "benchmark_key", "config_key", "record_losses"]
 
 
 def benchmark_key(spec: RunSpec, identity: dict | None = None) -> str:
@@ -36,6 +36,25 @@ def benchmark_key(spec: RunSpec, identity: dict | None = None) -> str:
 
 def config_key(config: dict) -> str:
     return json.dumps(config, sort_keys=True)
+
+
+def record_losses(records: list[dict], instances) -> list[tuple[str, str, float, float]]:
+    """(configuration key, recording, loss, cost) of every full-fidelity evaluation of one
+    recording that a trace's ``records`` hold: a trial on one recording, each recording of
+    a trial on all (``info["instances"]``), or a trial on the only one."""
+    out = []
+    for r in records:
+        if r["status"] != "ok" or r.get("reduced"):  # a lower fidelity's loss: not Eq. 12's
+            continue
+        ck = config_key(r["config"])
+        if r["instance"] is not None:
+            out.append((ck, r["instance"], r["loss"], r["cost"]))
+        elif "instances" in r["info"]:
+            for name, per in r["info"]["instances"].items():
+                out.append((ck, name, per["loss"], per["cost"]))
+        elif len(instances) == 1:
+            out.append((ck, instances[0], r["loss"], r["cost"]))
+    return out
 
 
 class ValidatedLosses:
@@ -72,17 +91,8 @@ class ValidatedLosses:
         self.specs.setdefault(key, spec)
         if made_with is not None and made_with != self.identity(spec):
             return
-        for r in records:
-            if r["status"] != "ok" or r.get("reduced"):  # a lower fidelity's loss: not Eq. 12's
-                continue
-            ck = config_key(r["config"])
-            if r["instance"] is not None:
-                self.known[(key, ck, r["instance"])] = r["loss"]
-            elif "instances" in r["info"]:
-                for name, per in r["info"]["instances"].items():
-                    self.known[(key, ck, name)] = per["loss"]
-            elif len(instances) == 1:
-                self.known[(key, ck, instances[0])] = r["loss"]
+        for ck, instance, loss, _ in record_losses(records, instances):
+            self.known[(key, ck, instance)] = loss
 
     def losses(self, spec: RunSpec, config: dict) -> dict[str, float]:
         key, ck = self.key(spec), config_key(config)

@@ -19,7 +19,10 @@ def recordings_folder(root: Path, profile: str, data_seed: int) -> Path:
 
 
 def recording_files(spec: RunSpec, root: Path) -> list[Path]:
-    """The files a skeleton run's recordings are read from (none for other benchmarks)."""
+    """The files a skeleton run's recordings are read from, or a surrogate run's model
+    file (none for other benchmarks)."""
+    if spec.benchmark == "surrogate" and "model" in spec.benchmark_options:
+        return [Path(spec.benchmark_options["model"])]
     if spec.benchmark != "skeleton":
         return []
     if spec.dataset is None:  # the user's own: files, or a folder of them
@@ -54,7 +57,8 @@ def _digest(files: list[Path]) -> str:
 
 def objective_identity(spec: RunSpec, root: str | Path) -> dict:
     """``benchmark`` (its class's ``version``), ``simulator`` (``SIMULATOR_VERSION``, for a
-    simulated dataset) and ``recordings`` (SHA-256 of the files, for a skeleton run)."""
+    simulated dataset) and ``recordings`` (SHA-256 of the files, for a skeleton run; of
+    the model file, for a surrogate run)."""
     from benchmarks.registry import get_benchmark
 
     files = recording_files(spec, Path(root))

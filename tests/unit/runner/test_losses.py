@@ -8,7 +8,7 @@ from runner.study import RunSpec
 SPEC = RunSpec(study="s", set_name="branin", optimizer="random", seed_index=0, seed=0,
                budget=1.0, benchmark="branin")  # fmt: skip
 CONFIG = {"x1": 0.0, "x2": 1.0}
-RECORD = {"status": "ok", "config": CONFIG, "instance": None, "loss": 17.5, "info": {}}
+RECORD = {"status": "ok", "config": CONFIG, "instance": None, "loss": 17.5, "cost": 1.0, "info": {}}
 
 
 def test_a_trace_made_with_another_benchmark_version_teaches_nothing(tmp_path):
