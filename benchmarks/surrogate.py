@@ -6,12 +6,12 @@ A :class:`SurrogateModel` holds, per run set of a study (a body and objective), 
 forest of (configuration, recording) -> log loss, each recording's cost in frames (a
 recording without a start frame in the space always costs the same frames), the search
 space and the recordings; ``bonebench surrogate build`` makes one from a results folder
-(:mod:`analysis.surrogate_build`). :class:`SurrogateBenchmark` serves one set of it behind
+(:mod:`runner.surrogate`). :class:`SurrogateBenchmark` serves one set of it behind
 the :class:`~benchmarks.base.Benchmark` interface: same space, same instances (so SMAC
 races on recordings as on the real benchmark), same cost unit, a loss in milliseconds.
 
 Why a random forest (scikit-learn's; settings and the alternatives measured in
-:mod:`analysis.surrogate_build`): the loss jumps where the tracker loses or mislabels a
+:mod:`runner.surrogate`): the loss jumps where the tracker loses or mislabels a
 limb, which trees follow and a smooth GP would blur; it needs no scaling, trains on
 thousands of evaluations in seconds, answers in milliseconds, and is deterministic for a
 seed. Its flaws: it is piecewise constant, so the surrogate's landscape has plateaus the

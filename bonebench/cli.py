@@ -244,7 +244,7 @@ def _analyze(args) -> int:
 
 
 def _surrogate(args) -> int:
-    from analysis.surrogate_build import build_surrogate
+    from runner.surrogate import build_surrogate
 
     model = build_surrogate(args.results, holdout_seeds=args.holdout_seeds)
     path = model.save(args.out)
@@ -264,7 +264,7 @@ def _surrogate(args) -> int:
 
 
 def _surrogate_compare(args) -> int:
-    from analysis.surrogate_build import ranking_agreement
+    from analysis.surrogate_compare import ranking_agreement
 
     rows = ranking_agreement(args.real, args.surrogate)
     if args.json:

@@ -1,4 +1,4 @@
-"""The surrogate benchmark (benchmarks.surrogate, analysis.surrogate_build): learned from a
+"""The surrogate benchmark (benchmarks.surrogate, runner.surrogate): learned from a
 small real study of the tiny body, it has the real benchmark's space, recordings and costs,
 follows the losses it learned, is rebuilt identically from the same traces, scores held-out
 runs, and a study on it repeats itself."""
@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from scipy.stats import spearmanr
 
-from analysis.surrogate_build import build_surrogate
 from benchmarks.base import ConfigurationError
 from benchmarks.skeleton import SkeletonBenchmark
 from benchmarks.surrogate import SurrogateBenchmark
@@ -19,6 +18,7 @@ from runner import read_trace, run_study
 from runner.losses import record_losses
 from runner.runs import run_sets
 from runner.study import study_from_dict
+from runner.surrogate import build_surrogate
 from runner.trace import deterministic_view
 from tests.conftest import ROOT
 

@@ -1,9 +1,9 @@
-"""analysis.surrogate_build.ranking_agreement: Table I's order on a surrogate study against
+"""analysis.surrogate_compare.ranking_agreement: Table I's order on a surrogate study against
 the real one's (the building itself: tests/integration/test_surrogate.py)."""
 
 import pytest
 
-from analysis.surrogate_build import ranking_agreement
+from analysis.surrogate_compare import ranking_agreement
 
 HEADER = "dataset,n_recordings,smac,tpe,random,gr.truth,n_runs_smac,n_runs_tpe,n_runs_random\n"
 
