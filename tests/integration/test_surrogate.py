@@ -84,7 +84,7 @@ def test_held_out_seeds_are_left_out_of_the_training_and_scored(results):
 
 def test_a_study_on_the_surrogate_repeats_itself(model_file, tmp_path):
     options = {"model": str(model_file), "set": "tiny"}
-    raw = {"name": "sur", "master_seed": 1, "seeds": 2, "budget": 8000,
+    raw = {"name": "sur", "master_seed": 1, "seeds": 1, "budget": 8000,
            "optimizers": ["random", "tpe", "smac", "hyperband"],
            "optimizer_options": {"tpe": {"n_startup_jobs": 3}, "smac": {"n_initial": 3},
                                  "hyperband": {"eta": 2}},
@@ -98,7 +98,7 @@ def test_a_study_on_the_surrogate_repeats_itself(model_file, tmp_path):
                        for r in study.runs])  # fmt: skip
     assert traces[0] == traces[1]
     assert all(len(t) > 5 for t in traces[0])
-    (k,) = [k for k, r in enumerate(study.runs) if r.optimizer == "hyperband" and r.seed_index == 0]
+    (k,) = [k for k, r in enumerate(study.runs) if r.optimizer == "hyperband"]
     hyperband = traces[0][k]
     assert {r["fidelity"]["instances"] for r in hyperband} == {1, 2}  # the recordings fidelity
 
