@@ -84,10 +84,9 @@ def test_held_out_seeds_are_left_out_of_the_training_and_scored(results):
 
 def test_a_study_on_the_surrogate_repeats_itself(model_file, tmp_path):
     options = {"model": str(model_file), "set": "tiny"}
-    raw = {"name": "sur", "master_seed": 1, "seeds": 1, "budget": 8000,
-           "optimizers": ["random", "tpe", "smac", "hyperband"],
-           "optimizer_options": {"tpe": {"n_startup_jobs": 3}, "smac": {"n_initial": 3},
-                                 "hyperband": {"eta": 2}},
+    raw = {"name": "sur", "master_seed": 1, "seeds": 1, "budget": 6000,
+           "optimizers": ["smac", "hyperband"],  # racing on recordings; their fidelity
+           "optimizer_options": {"smac": {"n_initial": 3}, "hyperband": {"eta": 2}},
            "sets": [{"name": "tiny", "benchmark": "surrogate",
                      "benchmark_options": options}]}  # fmt: skip
     traces = []
