@@ -46,9 +46,11 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
             obs, free, r_, start, end, rot, sk, scale, cloud_weight, h, g, False
         )
 
+    # rot, start and end always hold the pose last passed to total(): the current one,
+    # except after a rejected trial, when forward kinematics runs again
     cost = total(root, quats)
+    current = True
     for _ in range(solve.n_iter):
-        forward_kinematics(root, quats, parent, body, bones, rot, start, end)
         h0[:, :] = 0.0
         g0[:] = 0.0
         marker_normal_equations(
@@ -67,11 +69,13 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
             tree_cholesky_solve(h, g, anc, dx)
             t_root[:] = root
             t_quats[:, :] = quats
-            forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+            if not current:
+                forward_kinematics(root, quats, parent, body, bones, rot, start, end)
             shrink = step_scale(dx, solve.max_shift, solve.max_turn)
             apply_increment(t_root, t_quats, rot, body_parent, dx, shrink)
             trial = total(t_root, t_quats)
-            if trial <= cost:
+            current = trial <= cost
+            if current:
                 root[:] = t_root
                 quats[:, :] = t_quats
                 cost = trial
@@ -81,7 +85,8 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
             lam *= solve.damping_up
         if not accepted:
             break
-    forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+    if not current:
+        forward_kinematics(root, quats, parent, body, bones, rot, start, end)
     return cost
 
 
