@@ -183,13 +183,13 @@ def _read_params(path, template):
 
 
 def _bench(args) -> int:
-    takes = {"tracker": {"body", "profile", "skeletons", "study"},
+    takes = {"tracker": {"body", "profile", "skeletons", "study", "baseline"},
              "landscape": {"body", "profile", "dirs", "seed", "oracle"},
              "labeling": {"body", "markerset", "untold", "rate"},
              "fidelity": {"body", "profile", "skeletons", "seed", "radius"},
              "scaling": {"plot"}}  # fmt: skip
     given = {k for k in ("body", "profile", "skeletons", "study", "dirs", "seed", "oracle", "plot",
-                         "markerset", "untold", "rate", "radius")
+                         "markerset", "untold", "rate", "radius", "baseline")
              if getattr(args, k) not in (None, False)}  # fmt: skip
     wrong = sorted(given - takes.get(args.what, set()))
     if wrong:
@@ -223,7 +223,7 @@ def _bench(args) -> int:
     else:
         from experiments.bench_tracker import run_benchmark
     options = {"bodies": bodies, "profile": args.profile, "n_box": args.skeletons,
-               "study": args.study}  # fmt: skip
+               "study": args.study, "baseline": args.baseline}  # fmt: skip
     if args.what == "labeling":
         options = {"body": bodies, "markerset": args.markerset, "told": not args.untold,
                    "rate": args.rate}  # fmt: skip
@@ -471,6 +471,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--study", default=None,
                    help="tracker: a finished study's results folder; its incumbents are "
                    "tracked too")  # fmt: skip
+    p.add_argument("--baseline", default=None,
+                   help="tracker: a git revision whose tracker tracks the same skeletons in "
+                   "turn, for speed-ups that do not drift with the machine")  # fmt: skip
     p.add_argument("--dirs", type=int, default=None,
                    help="landscape: random directions per radius (default 20)")  # fmt: skip
     p.add_argument("--seed", type=int, default=None,

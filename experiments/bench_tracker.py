@@ -108,21 +108,35 @@ def _incumbents(results, dataset: str, template) -> list:
     return out
 
 
-def _fps(recordings, skeletons) -> dict:
+def _fps(recordings, skeletons, baseline=None) -> dict:
     """Frames per CPU-second over tracking skeleton i on recording i mod n, each from the
     recording's manual start (what a benchmark evaluation does), the restarts, and where
-    the time went (:func:`_time_shares`)."""
+    the time went (:func:`_time_shares`). With ``baseline`` (another revision's ``track``,
+    :mod:`experiments.baseline`) each track is run by both, one right after the other,
+    alternating which goes first, and ``baseline_fps`` and ``speedup`` (the ratio of
+    their CPU times) come out too."""
     from tracker.tracking.track import track
 
-    results = [track(recordings[i % len(recordings)], sk) for i, sk in enumerate(skeletons)]
+    results, base_cpu = [], 0.0
+    for i, sk in enumerate(skeletons):
+        rec = recordings[i % len(recordings)]
+        if baseline is not None and i % 2 == 1:
+            base_cpu += baseline(rec, sk).cpu_time
+        results.append(track(rec, sk))
+        if baseline is not None and i % 2 == 0:
+            base_cpu += baseline(rec, sk).cpu_time
     frames = sum(r.frames_tracked for r in results)
     cpu = sum(r.cpu_time for r in results)
-    return {
+    out = {
         "fps": round(frames / cpu),
         "frames": frames,
         "restarts": sum(r.reinitializations for r in results),
         "time_shares": _time_shares(results),
     }
+    if baseline is not None:
+        out["baseline_fps"] = round(frames / base_cpu)
+        out["speedup"] = round(base_cpu / cpu, 3)
+    return out
 
 
 def _time_shares(results) -> dict:
@@ -150,6 +164,7 @@ def bench_tracker(
     profile: str = "study",
     n_box: int = 50,
     study: str | None = None,
+    baseline: str | None = None,
 ) -> dict:
     """Frames per second of :func:`tracker.tracking.track.track` on one core, after warm-up,
     for what a study pays: per body, the profile's recordings tracked from their manual
@@ -160,7 +175,10 @@ def bench_tracker(
     and the box skeletons (``<body>.truth_time_shares``, ``box_time_shares``), the ground
     truth's frames/s on the first default-profile recording from frame 0
     (``<body>.truth_fps_default_from_0``: long tracking without the start fit's fixed
-    cost) and the process's peak memory."""
+    cost) and the process's peak memory. ``baseline`` (a git revision): its tracker tracks
+    the same skeletons in turn with today's (:mod:`experiments.baseline`), giving
+    ``<body>.baseline_truth_fps``, ``baseline_box_fps`` and the speed-ups, ratios of CPU
+    time that do not drift with the machine's speed."""
     import resource
     import tracemalloc
 
@@ -171,6 +189,12 @@ def bench_tracker(
 
     out = {"benchmark": "tracker", "profile": profile, "box_skeletons": n_box,
            "paper_frames_per_s": "24 to 40"}  # fmt: skip
+    base = None
+    if baseline is not None:
+        from experiments.baseline import baseline_track
+
+        commit, base = baseline_track(baseline)
+        out["baseline"] = commit
     with threadpool_limits(1):
         for ds in bodies:
             recs = [
@@ -179,8 +203,10 @@ def bench_tracker(
             ]
             truth = recs[0].truth.skeleton()
             track(recs[0], truth)  # warm-up: compilation
-            at_truth = _fps(recs, [truth] * (2 * len(recs)))
-            box = _fps(recs, _box_skeletons(truth.template, n_box))
+            if base is not None:
+                base(recs[0], truth)
+            at_truth = _fps(recs, [truth] * (2 * len(recs)), base)
+            box = _fps(recs, _box_skeletons(truth.template, n_box), base)
             row = {
                 "truth_fps": at_truth["fps"],
                 "box_fps": box["fps"],
@@ -188,6 +214,11 @@ def bench_tracker(
                 "truth_time_shares": at_truth["time_shares"],
                 "box_time_shares": box["time_shares"],
             }
+            if base is not None:
+                row["baseline_truth_fps"] = at_truth["baseline_fps"]
+                row["baseline_box_fps"] = box["baseline_fps"]
+                row["truth_speedup"] = at_truth["speedup"]
+                row["box_speedup"] = box["speedup"]
             if study is not None:
                 inc = _incumbents(study, ds, truth.template)
                 if inc:
