@@ -14,7 +14,7 @@ import numpy as np
 
 from tracker.body.kinematics import identity_quaternions
 from tracker.body.model import SkeletonArrays
-from tracker.kernels.cloud import fit_cloud, fit_rigid
+from tracker.kernels.cloud import fit_cloud
 from tracker.kernels.geometry import best_marked_surface
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import on_skin
@@ -73,12 +73,13 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     sk, cfg = arr.for_kernels(), settings
     robust = cfg.robust_scale
 
-    def fit(r, q, iterations, scale, rigid=False):
+    def fit(r, q, iterations, joint_damping, scale):
         how = CloudFit(
             limit_weight=cfg.limit_weight, prior_weight=cfg.prior_weight, n_iter=iterations,
-            damping=cfg.start_damping, scale=scale, max_step=cfg.start_max_step,
+            damping=cfg.start_damping, joint_damping=joint_damping, scale=scale,
+            max_step=cfg.start_max_step,
         )  # fmt: skip
-        return (fit_rigid if rigid else fit_cloud)(r, q, sk, obs, how, rot, start, end)
+        return fit_cloud(r, q, sk, obs, how, rot, start, end)
 
     def rigid_fit(angle):
         q = identity_quaternions(nb)
@@ -86,11 +87,11 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         c, s = np.cos(angle), np.sin(angle)
         x, y, z = rest_centre
         r = centroid - np.array([c * x - s * y, s * x + c * y, z])
-        return fit(r, q, cfg.coarse_iterations, cfg.rigid_scale * robust, rigid=True), r, q
+        return fit(r, q, cfg.coarse_iterations, cfg.rigid_damping, cfg.rigid_scale * robust), r, q
 
     def free_fit(r, q):
-        fit(r, q, cfg.fine_iterations, cfg.coarse_scale * robust)
-        return fit(r, q, cfg.fine_iterations, robust), r, q
+        fit(r, q, cfg.fine_iterations, 0.0, cfg.coarse_scale * robust)
+        return fit(r, q, cfg.fine_iterations, 0.0, robust), r, q
 
     n = cfg.n_headings
     rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
@@ -107,7 +108,7 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
             out.append(moved)
     if guess is not None:
         r, q = guess[0].copy(), guess[1].copy()
-        fit(r, q, cfg.fine_iterations, cfg.guess_scale * robust)
+        fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)
         out.append(free_fit(r, q))
     return sorted(out, key=lambda c: c[0])
 
