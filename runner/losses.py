@@ -89,10 +89,15 @@ class ValidatedLosses:
         key = self.key(spec)
         self.instances[key] = tuple(instances)
         self.specs.setdefault(key, spec)
-        if made_with is not None and made_with != self.identity(spec):
-            return
-        for ck, instance, loss, _ in record_losses(records, instances):
+        for ck, instance, loss, _ in self.todays(spec, instances, records, made_with):
             self.known[(key, ck, instance)] = loss
+
+    def todays(self, spec: RunSpec, instances, records: list[dict], made_with=None) -> list:
+        """:func:`record_losses` of a run's ``records`` if they were made with today's
+        objective (``made_with``, as in :meth:`learn`), else none."""
+        if made_with is not None and made_with != self.identity(spec):
+            return []
+        return record_losses(records, instances)
 
     def losses(self, spec: RunSpec, config: dict) -> dict[str, float]:
         key, ck = self.key(spec), config_key(config)

@@ -75,10 +75,8 @@ def _today(losses: ValidatedLosses, runs, instances) -> dict[tuple[str, str], fl
     objective."""
     out = {}
     for r in runs:
-        made_with = r.benchmark.get("identity")
-        if made_with is not None and made_with != losses.identity(r.spec):
-            continue
-        for ck, instance, loss, _ in record_losses(r.records, instances):
+        for ck, instance, loss, _ in losses.todays(r.spec, instances, r.records,
+                                                   r.benchmark.get("identity")):  # fmt: skip
             out[(ck, instance)] = loss
     return out
 
