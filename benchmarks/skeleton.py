@@ -48,8 +48,11 @@ class SkeletonBenchmark(Benchmark):
     # it keeps still in that bone's frame (tracker.kernels.markers.moves_with_neighbour); 6: and
     # to a bone no marker holds when it keeps its distance to their joint; 7: a frame's
     # f-hat is capped (fhat_cap), COV asks whether a tracked marker lies on a segment's
-    # surface (docs/tracker-history.md)
-    version = "7"
+    # surface; 8: the start fits' rigid stage solves the root's six degrees of freedom alone,
+    # each free-fit stage takes 15 iterations, not 25, the best fits of both facings are
+    # refined, and the best of each is tracked for 1 s, the better one kept (facing_window;
+    # docs/tracker-history.md)
+    version = "8"
 
     def __init__(
         self,

@@ -74,6 +74,7 @@ def validate_file(
         "frames_without_loss": no_loss,
         "reinitializations": reinit,
         "no_lost_track": bool(no_loss == 1.0),  # a restart that holds every frame is no loss
+        "sides_right": ev.sides_right(rec, skeleton, res),  # low: tracked facing backwards
         "fps": res.frames_tracked / max(res.cpu_time, 1e-9),
         "loss": res.loss,
         "identities": int(res.n_markers),
@@ -186,6 +187,7 @@ _COLUMNS = (  # key, header, format
     ("labeled_share", "markers labeled", "{:.1%}"),
     ("frames_without_loss", "frames not lost", "{:.1%}"),
     ("reinitializations", "re-inits", "{}"),
+    ("sides_right", "sides right", "{:.0%}"),
     ("fps", "frames/s", "{:.0f}"),
     ("loss", "Eq. 4 loss", "{:.4f}"),
     ("identities", "identities", "{}"),
@@ -221,6 +223,7 @@ SPREAD = (  # key, header, format of mean, min and max
     ("labeled_share", "markers labeled", "{:.1%}"),
     ("frames_without_loss", "frames not lost", "{:.1%}"),
     ("reinitializations", "re-inits", "{:.0f}"),
+    ("sides_right", "sides right", "{:.0%}"),
     ("loss", "Eq. 4 loss", "{:.4f}"),
 )
 
@@ -240,7 +243,10 @@ def seed_spread(rows: list[dict]) -> list[dict]:
         item = {"file": label, "seeds": [r["seed"] for r in rs]}
         for key, _, _ in SPREAD:
             v = np.array([r[key] for r in rs], dtype=float)
-            item[key] = (float(v.mean()), float(v.min()), float(v.max()))
+            v = v[~np.isnan(v)]  # not applicable (sides right: markers not named for sides)
+            item[key] = (
+                (float(v.mean()), float(v.min()), float(v.max())) if len(v) else (math.nan,) * 3
+            )
         item["no_lost_track"] = sum(bool(r["no_lost_track"]) for r in rs)
         out.append(item)
     return out
@@ -257,6 +263,9 @@ def format_spread(spread: list[dict]) -> str:
         cells = [item["file"], ",".join(str(s) for s in item["seeds"])]
         for key, _, fmt in SPREAD:
             mean, lo, hi = item[key]
+            if math.isnan(mean):
+                cells.append("-")
+                continue
             cells.append(f"{fmt.format(mean)} ({fmt.format(lo)}-{fmt.format(hi)})")
         cells.append(f"{item['no_lost_track']}/{len(item['seeds'])}")
         lines.append("| " + " | ".join(cells) + " |")

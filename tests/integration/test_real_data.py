@@ -148,6 +148,33 @@ def test_bar_no_lost_track(rows, stem):
     assert bars(r)["no_lost_track"], (r["frames_without_loss"], r["reinitializations"])
 
 
+@pytest.mark.parametrize("stem", FRAMES)
+def test_every_file_is_tracked_facing_forwards(rows, stem):
+    # left and right markers on their own side of the tracked body, not swapped by a body
+    # tracked facing backwards
+    r = _row(rows, stem)
+    assert math.isnan(r["sides_right"]) or r["sides_right"] >= 0.9, r["sides_right"]
+
+
+def test_a_start_that_fits_best_facing_backwards_is_tracked_facing_forwards(skeletons):
+    # the dribble's degraded seed-5 start frame is explained best by the body facing
+    # backwards; tracked for a second, that facing loses to the right one
+    from experiments.real_validation import degrade, read_c3d
+    from tracker.tracking.evaluate import sides_right
+    from tracker.tracking.track import TrackerSettings, track
+
+    path = REAL_DIR / f"{SMALL}.c3d"
+    if not path.is_file():
+        pytest.skip(f"{path} is absent")
+    rec = degrade(read_c3d(path, seed=5), 0.10, 2, seed=5)
+    sk = skeletons[SMALL]
+    one_frame = track(rec, sk, settings=TrackerSettings(facing_window=0.0))
+    followed = track(rec, sk)
+    assert sides_right(rec, sk, one_frame) < 0.1
+    assert sides_right(rec, sk, followed) > 0.9
+    assert followed.loss < one_frame.loss
+
+
 # The literal ghost bar (each *N row unlabeled in 95% of its frames) cannot be met:
 # *0, *1 and *2 are exact copies of LFHD, CLAV and LFWT, identical rows. Of two identical
 # rows the tracker labels the first (Recording.repeated_points marks the second) and the

@@ -74,15 +74,104 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
 
 
 @njit(cache=True)
+def rigid_normal_equations(obs, root, start, end, sk, scale, h, g):
+    """:func:`cloud_normal_equations` for the root's six degrees of freedom alone (the
+    joints held): translation, then rotation about the root, into the 6 x 6 h and g."""
+    q = np.empty(3)
+    nrm = np.empty(3)
+    jac = np.empty(6)
+    cost = 0.0
+    for i in range(obs.shape[0]):
+        s, _ = best_marked_surface(obs[i], start, end, sk.widths, sk.marker_limit)
+        d = closest_on_bone(obs[i], start[s], end[s], q)
+        r = d - sk.widths[s]
+        cost += scale * scale * np.log1p((r / scale) ** 2)
+        if d < 1e-9:
+            continue
+        w = 1.0 / (1.0 + (r / scale) ** 2)
+        for k in range(3):
+            nrm[k] = (obs[i, k] - q[k]) / d
+        wx, wy, wz = q[0] - root[0], q[1] - root[1], q[2] - root[2]
+        jac[0], jac[1], jac[2] = -nrm[0], -nrm[1], -nrm[2]
+        jac[3] = -(wy * nrm[2] - wz * nrm[1])
+        jac[4] = -(wz * nrm[0] - wx * nrm[2])
+        jac[5] = -(wx * nrm[1] - wy * nrm[0])
+        for a in range(6):
+            g[a] += w * jac[a] * r
+            for e in range(a + 1):
+                h[a, e] += w * jac[a] * jac[e]
+    return cost
+
+
+@njit(cache=True)
+def _solve_small(h, g, out):
+    """Solve the small symmetric positive definite h x = g (lower triangle read) by a
+    dense Cholesky; h is overwritten."""
+    n = h.shape[0]
+    for c in range(n):
+        v = h[c, c]
+        for k in range(c):
+            v -= h[c, k] * h[c, k]
+        h[c, c] = np.sqrt(max(v, 1e-300))
+        for r in range(c + 1, n):
+            v = h[r, c]
+            for k in range(c):
+                v -= h[r, k] * h[c, k]
+            h[r, c] = v / h[c, c]
+    for r in range(n):
+        v = g[r]
+        for k in range(r):
+            v -= h[r, k] * out[k]
+        out[r] = v / h[r, r]
+    for r in range(n - 1, -1, -1):
+        v = out[r]
+        for k in range(r + 1, n):
+            v -= h[k, r] * out[k]
+        out[r] = v / h[r, r]
+
+
+@njit(cache=True)
+def fit_rigid(root, quats, sk, obs, fit, rot, start, end):
+    """:func:`fit_cloud` with every joint held as it is: Gauss-Newton on the root's six
+    degrees of freedom only, a 6 x 6 solve per iteration instead of the whole tree's (the
+    joint limits and the pull to rest do not change). Updates root and quats[0] in place;
+    returns the robust cost."""
+    parent, body, bones, body_parent = sk.parent, sk.body, sk.bones, sk.body_parent
+    h = np.empty((6, 6))
+    g = np.empty(6)
+    d6 = np.empty(6)
+    dx = np.zeros(3 + 3 * quats.shape[0])
+    cost = 0.0
+    for it in range(fit.n_iter + 1):
+        forward_kinematics(root, quats, parent, body, bones, rot, start, end)
+        h[:, :] = 0.0
+        g[:] = 0.0
+        cost = rigid_normal_equations(obs, root, start, end, sk, fit.scale, h, g)
+        if it == fit.n_iter:
+            break
+        for i in range(6):
+            h[i, i] += fit.damping
+            g[i] = -g[i]
+        _solve_small(h, g, d6)
+        step = 0.0
+        for i in range(6):
+            dx[i] = d6[i]
+            step = max(step, abs(d6[i]))
+        apply_increment(
+            root, quats, rot, body_parent, dx, min(1.0, fit.max_step / max(step, 1e-12))
+        )
+    return cost
+
+
+@njit(cache=True)
 def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
     """Fit a pose to an unlabeled cloud (Eq. 6): robust Gauss-Newton on the distance of
     every observation to the best-fitting cylinder surface, with joint limits and a weak
-    pull of every joint towards rest. ``fit`` is a :class:`~tracker.tracking.records.CloudFit`;
-    its ``joint_damping`` (added for all but the root's six degrees of freedom) can hold the
-    joints still for a rigid fit. Updates root and quats in place; returns the robust cost."""
+    pull of every joint towards rest. ``fit`` is a :class:`~tracker.tracking.records.CloudFit`.
+    Updates root and quats in place; returns the robust cost."""
     parent, body, bones, body_parent, anc = sk.parent, sk.body, sk.bones, sk.body_parent, sk.anc
     limits, limit_weight, prior_weight = sk.limits, fit.limit_weight, fit.prior_weight
-    n_iter, damping, joint_damping, scale = fit.n_iter, fit.damping, fit.joint_damping, fit.scale
+    n_iter, damping, scale = fit.n_iter, fit.damping, fit.scale
     n = 3 + 3 * quats.shape[0]
     h = np.empty((n, n))
     g = np.empty(n)
@@ -115,7 +204,7 @@ def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
                         aik = jl[i, 0] * p[k, 0] + jl[i, 1] * p[k, 1] + jl[i, 2] * p[k, 2]
                         h[o + j, o + k] += prior_weight * aij * aik
         for i in range(n):
-            h[i, i] += damping if i < 6 else damping + joint_damping
+            h[i, i] += damping
             g[i] = -g[i]
         tree_cholesky_solve(h, g, anc, dx)
         step = 0.0

@@ -18,6 +18,7 @@ __all__ = [
     "labeling_purity",
     "lost_frames",
     "physical_labels",
+    "sides_right",
     "truth_metrics",
 ]
 
@@ -192,3 +193,55 @@ def frames_without_loss(result, max_unlabeled: float = 0.5, max_uncovered: float
     """Share of the scored frames not lost (:func:`lost_frames`); 1.0 for no frames."""
     lost = lost_frames(result, max_unlabeled, max_uncovered)
     return float(1.0 - lost.mean()) if lost.size else 1.0
+
+
+def sides_right(recording, skeleton, result, n_frames: int = 50) -> float:
+    """Share of sided markers that the tracked body holds on their own side: a body tracked
+    facing backwards has its left and right swapped (round cylinders hardly tell front
+    from back in one frame). At ``n_frames`` frames spread over the tracked range, every
+    labeled observation of a marker named for a side (CMU and Plug-in Gait names: L or R,
+    then a capital, e.g. ``LKNE``; or ``l_``/``r_`` as the simulator names them) that lies
+    nearest a sided segment (``l_...``/``r_...``) counts; NaN when none does (another
+    naming, or a body without sides)."""
+    truth, names = recording.truth, recording.truth.marker_names
+    sided = np.array([_side(n) for n in names] + [""])  # index -1: not a marker
+    segs = skeleton.template.segment_names
+    seg_side = np.array([n[0].upper() if n[:2] in ("l_", "r_") else "" for n in segs])
+    tracked = np.flatnonzero(~np.isnan(result.root[:, 0]))
+    if len(tracked) == 0 or not (sided != "").any():
+        return float("nan")
+    frames = tracked[np.linspace(0, len(tracked) - 1, min(n_frames, len(tracked))).astype(int)]
+    bones = forward_kinematics(skeleton, result.root[frames], result.quaternions[frames])
+    right = total = 0
+    for k, t in enumerate(frames):
+        a, b = recording.offsets[t], recording.offsets[t + 1]
+        side = sided[truth.labels[a:b]]
+        keep = side != ""
+        if not keep.any():
+            continue
+        z = recording.points[a:b][keep]
+        near = seg_side[_nearest_surface(z, bones.start[k], bones.end[k], skeleton.widths)]
+        counted = near != ""
+        right += int((near[counted] == side[keep][counted]).sum())
+        total += int(counted.sum())
+    return right / total if total else float("nan")
+
+
+def _side(name: str) -> str:
+    """'L' or 'R' for a marker named for a side (``LKNE``, ``subject:RASI``, or after its
+    segment as the simulator and ``track --out`` name them, ``l_shank_2``), else ''."""
+    n = name.split(":")[-1]
+    if n[:2] in ("l_", "r_"):
+        return n[0].upper()
+    return n[0] if len(n) > 1 and n[0] in "LR" and n[1].isupper() else ""
+
+
+def _nearest_surface(z, start, end, widths) -> np.ndarray:
+    """Per point of z (n, 3), the segment whose cylinder surface (bone start-end, radius
+    width) is nearest."""
+    ab = end - start  # (S, 3)
+    ap = z[:, None, :] - start[None]  # (n, S, 3)
+    den = np.maximum((ab * ab).sum(-1), 1e-12)
+    u = np.clip((ap * ab[None]).sum(-1) / den, 0.0, 1.0)
+    d = np.linalg.norm(ap - u[..., None] * ab[None], axis=-1)
+    return np.argmin(np.abs(d - widths[None]), axis=1)

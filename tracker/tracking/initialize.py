@@ -14,13 +14,13 @@ import numpy as np
 
 from tracker.body.kinematics import identity_quaternions
 from tracker.body.model import SkeletonArrays
-from tracker.kernels.cloud import fit_cloud
+from tracker.kernels.cloud import fit_cloud, fit_rigid
 from tracker.kernels.geometry import best_marked_surface
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import on_skin
 from tracker.tracking.records import CloudFit
 
-__all__ = ["fits", "initialize"]
+__all__ = ["facings", "fits", "initialize"]
 
 
 def _yaw(angle: float) -> np.ndarray:
@@ -43,21 +43,38 @@ def initialize(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None):
     return root, quats, *_attach(arr, obs, root, quats, settings, rot, start, end)
 
 
+def facings(arr: SkeletonArrays, obs: np.ndarray, settings) -> list[tuple]:
+    """Starts (root, quaternions, segments, offsets) for the (non-empty) cloud ``obs``: the
+    best fit, then the best fit facing the other way (heading more than a quarter turn
+    off), when there is one. One frame hardly tells the two apart (see :func:`fits`); the
+    tracker follows both for a moment and keeps the one that tracks better."""
+    nb, ns = arr.n_bodies, arr.n_segments
+    rot, start, end = np.empty((nb, 3, 3)), np.empty((ns, 3)), np.empty((ns, 3))
+    found = fits(arr, obs, settings)
+    ahead = _heading(found[0][2][0])
+    chosen = [found[0]]
+    chosen += [c for c in found if abs(_angle_between(_heading(c[2][0]), ahead)) > np.pi / 2][:1]
+    return [(r, q, *_attach(arr, obs, r, q, settings, rot, start, end)) for _, r, q in chosen]
+
+
 def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tuple]:
     """Fits of the skeleton into the (non-empty) cloud ``obs`` as (cost, root, quaternions),
     lowest robust cylinder cost first.
 
-    Rigid fits from several headings (joints held at rest), then the best few set free.
+    Rigid fits from several headings (joints held at rest), then the best few of each
+    facing set free (the facing the best rigid fit has, and the other half of the headings).
     A body seen in one frame is nearly as well explained facing the other way (muscle
-    cylinders are round; only joint limits and the feet tell front from back), so the best
-    fit turned about the vertical by half a turn competes too, unless a fit already faces
-    that way. A body fitted a few centimetres too high or too low can settle with its
-    legs' points on the wrong side of their cylinders, so the best fit is also tried moved
-    down and up, and kept if that halves its cost (sheep default recording 3: 8 cm lower
-    found the true pose, cost 0.00034 -> 0.00007, root 7.8 -> 0.5 cm off; without the
-    halving rule, real files lost track more often). ``guess`` is fitted as well: a body in
-    an unusual pose (lying, upside down) is not found from upright headings, and a held
-    trunk is often right while a limb is lost."""
+    cylinders are round; only joint limits and the feet tell front from back: with the
+    fitted templates, 9 of 36 degraded starts of the real C3D files fit best facing
+    backwards, left and right swapped), so both facings get the same effort, and the
+    tracker follows the best of each for a moment (:func:`facings`). A body fitted a few
+    centimetres too high or too low can settle with its legs' points on the wrong side of
+    their cylinders, so the best fit is also tried moved down and up, and kept if that
+    halves its cost (sheep default recording 3: 8 cm lower found the true pose, cost
+    0.00034 -> 0.00007, root 7.8 -> 0.5 cm off; without the halving rule, real files lost
+    track more often). ``guess`` is fitted as well: a body in an unusual pose (lying,
+    upside down) is not found from upright headings, and a held trunk is often right
+    while a limb is lost."""
     nb, ns = arr.n_bodies, arr.n_segments
     rot = np.empty((nb, 3, 3))
     start = np.empty((ns, 3))
@@ -73,13 +90,12 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
     sk, cfg = arr.for_kernels(), settings
     robust = cfg.robust_scale
 
-    def fit(r, q, iterations, joint_damping, scale):
+    def fit(r, q, iterations, scale, rigid=False):
         how = CloudFit(
             limit_weight=cfg.limit_weight, prior_weight=cfg.prior_weight, n_iter=iterations,
-            damping=cfg.start_damping, joint_damping=joint_damping, scale=scale,
-            max_step=cfg.start_max_step,
+            damping=cfg.start_damping, scale=scale, max_step=cfg.start_max_step,
         )  # fmt: skip
-        return fit_cloud(r, q, sk, obs, how, rot, start, end)
+        return (fit_rigid if rigid else fit_cloud)(r, q, sk, obs, how, rot, start, end)
 
     def rigid_fit(angle):
         q = identity_quaternions(nb)
@@ -87,19 +103,22 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
         c, s = np.cos(angle), np.sin(angle)
         x, y, z = rest_centre
         r = centroid - np.array([c * x - s * y, s * x + c * y, z])
-        return fit(r, q, cfg.coarse_iterations, cfg.rigid_damping, cfg.rigid_scale * robust), r, q
+        return fit(r, q, cfg.coarse_iterations, cfg.rigid_scale * robust, rigid=True), r, q
 
     def free_fit(r, q):
-        fit(r, q, cfg.fine_iterations, 0.0, cfg.coarse_scale * robust)
-        return fit(r, q, cfg.fine_iterations, 0.0, robust), r, q
+        fit(r, q, cfg.fine_iterations, cfg.coarse_scale * robust)
+        return fit(r, q, cfg.fine_iterations, robust), r, q
 
     n = cfg.n_headings
     rigid = sorted((rigid_fit(2 * np.pi * k / n) for k in range(n)), key=lambda c: c[0])
-    out = sorted((free_fit(r, q) for _, r, q in rigid[: cfg.n_refined]), key=lambda c: c[0])
-    turned = _heading(out[0][2][0]) + np.pi
-    if all(abs(_angle_between(_heading(q[0]), turned)) > np.pi / 2 for _, _, q in out):
-        out.append(free_fit(*rigid_fit(turned)[1:]))
-    best = min(out, key=lambda c: c[0])
+    # the best few of each facing are set free: the facing the rigid fits prefer and the
+    # other half of the headings, so that the two compete with equal effort
+    ahead = _heading(rigid[0][2][0])
+    facing = [abs(_angle_between(_heading(q[0]), ahead)) <= np.pi / 2 for _, _, q in rigid]
+    same = [c for c, f in zip(rigid, facing, strict=True) if f][: cfg.n_refined]
+    other = [c for c, f in zip(rigid, facing, strict=True) if not f][: cfg.n_refined]
+    out = sorted((free_fit(r, q) for _, r, q in same + other), key=lambda c: c[0])
+    best = out[0]
     for dz in (-cfg.shift, cfg.shift):
         r, q = best[1].copy(), best[2].copy()
         r[2] += dz
@@ -108,7 +127,7 @@ def fits(arr: SkeletonArrays, obs: np.ndarray, settings, guess=None) -> list[tup
             out.append(moved)
     if guess is not None:
         r, q = guess[0].copy(), guess[1].copy()
-        fit(r, q, cfg.fine_iterations, 0.0, cfg.guess_scale * robust)
+        fit(r, q, cfg.fine_iterations, cfg.guess_scale * robust)
         out.append(free_fit(r, q))
     return sorted(out, key=lambda c: c[0])
 

@@ -55,10 +55,8 @@ PoseSolve = namedtuple(
     "damping_down damping_up",
 )
 
-# One start-frame fit into the cloud (tracker.kernels.cloud.fit_cloud).
-CloudFit = namedtuple(
-    "CloudFit", "limit_weight prior_weight n_iter damping joint_damping scale max_step"
-)
+# One start-frame fit into the cloud (tracker.kernels.cloud.fit_cloud and fit_rigid).
+CloudFit = namedtuple("CloudFit", "limit_weight prior_weight n_iter damping scale max_step")
 
 # What the per-frame kernels read of TrackerSettings (see tracker.tracking.settings), with
 # times converted to frames (memory, recycle) and the two pose solves as PoseSolve records;

@@ -87,20 +87,23 @@ class TrackerSettings:
     soft_lost_backoff: int = 2  # the wait grows by this after each such restart
     # --- the start-frame fit (Eq. 6; tracker.tracking.initialize) ---
     n_headings: int = 8  # rigid fits from this many headings: the cost has many minima
-    coarse_iterations: int = 15  # iterations of each rigid fit
-    fine_iterations: int = 25  # iterations of each free fit
+    coarse_iterations: int = 15  # iterations of each rigid fit (joints held at rest)
+    fine_iterations: int = 15  # iterations of each stage of a free fit (more buy nothing:
+    # over 208 start clouds, 25 and 40 found the same cost as 15 on average)
     n_refined: int = 3  # best rigid fits set free
     robust_scale: float = 0.03  # m: points farther than this from every surface count less
     rigid_scale: int = 3  # rigid fits use this times robust_scale: wider basin first,
     coarse_scale: int = 2  # then free fits this times it, then robust_scale itself,
     guess_scale: int = 5  # and a held pose is first fitted at this times it
     start_damping: float = 1e-6  # damping of the start fits (the cloud fixes the pose)
-    rigid_damping: float = 1e6  # added to the joints' damping: holds them at rest
     prior_weight: float = 1e-3  # pull of every joint towards rest, per rad^2
     start_max_step: float = 0.3  # largest step component of a start fit (m or rad)
     shift: float = 0.08  # m: the best fit is tried this much lower and higher too,
     shift_gain: float = 0.5  # and kept when that at least halves its cost
     attach_tolerance: float = 1.5  # times surface_tolerance: how far a start point may be
+    facing_window: float = 1.0  # s: at the start the best fit of each facing is tracked
+    # this long, and the one that tracks better (Eq. 4's frame score) goes on; 0: the best
+    # fit of the start frame alone
 
     def __post_init__(self):
         for f in fields(self):
@@ -191,11 +194,11 @@ RANGES: dict[str, Range] = {
     "coarse_scale": Range(0, lo_open=True, integer=True),
     "guess_scale": Range(0, lo_open=True, integer=True),
     "start_damping": _POSITIVE,
-    "rigid_damping": _NON_NEGATIVE,
     "prior_weight": _NON_NEGATIVE,
     "start_max_step": _POSITIVE,
     "shift": _NON_NEGATIVE,
     "shift_gain": Range(0.0, 1.0, lo_open=True),
+    "facing_window": _NON_NEGATIVE,
     "attach_tolerance": _POSITIVE,
 }
 

@@ -4,8 +4,9 @@ For bone parameters B (a :class:`~tracker.body.template.Skeleton`) the tracker:
 
 1. fits the skeleton into the unlabeled cloud of the start frame and attaches every point
    that lies on a muscle cylinder to that segment as a marker (after Schubert et al. 2015;
-   :mod:`tracker.tracking.initialize`; the best fit turned half way competes with the fits from
-   the best headings, since round cylinders hardly tell front from back);
+   :mod:`tracker.tracking.initialize`); round cylinders hardly tell front from back in one
+   frame, so the best fit of each facing is tracked for a second (``facing_window``) and
+   the one that tracks better by Eq. 4's frame score goes on;
 2. per frame (after Meyer et al. 2014): predicts every marker from the configuration
    extrapolated at constant velocity, associates observations to markers with the Hungarian
    method and a gating distance (leaving a point or a marker unpaired costs the gate
@@ -36,7 +37,7 @@ from tracker.kernels.clock import PHASES
 from tracker.kernels.frame import track_frames
 from tracker.kernels.kinematics import forward_kinematics
 from tracker.kernels.markers import CONFIRMED, on_skin
-from tracker.tracking.initialize import initialize
+from tracker.tracking.initialize import facings, initialize
 from tracker.tracking.records import Buffers, Frames, MarkerState, Motion, RestartRule, new_markers
 from tracker.tracking.settings import TrackerSettings, confirm_hits, in_frames, kernel_settings
 
@@ -290,10 +291,13 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
 
     c0 = time.process_time()
+    obs = _observations(frames, t0)
     if oracle:
-        body = _oracle_body(rec, arr, t0, cap, cfg)
+        starts = [_oracle_body(rec, arr, t0, cap, cfg)]
+    elif len(obs) == 0 or cfg.facing_window == 0:
+        starts = [_body_from(initialize(arr, obs, cfg), t0, cap, 0, hits, ns)]
     else:
-        body = _body_from(initialize(arr, _observations(frames, t0), cfg), t0, cap, 0, hits, ns)
+        starts = [_body_from(f, t0, cap, 0, hits, ns) for f in facings(arr, obs, cfg)]
     sk = arr.for_kernels()
     fit_s += time.process_time() - c0
     restarts = []
@@ -308,7 +312,23 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     loop = np.array([0, 0, 0, soft], dtype=np.int64)  # lost for, bad for, good for, wait
     out = (identities, terms, roots, quats_out)
     c0 = time.process_time()
-    t = track_frames(t0, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
+    t = t0
+    body = starts[0]
+    if len(starts) > 1:  # both facings, for a moment: the better one goes on
+        window = min(in_frames(cfg.facing_window, rec.rate, 1), n_t - t0)
+        seen = frames._replace(offsets=frames.offsets[: t0 + window + 1])
+        best = None
+        for start in starts:
+            tried, trial_loop = tuple(a.copy() for a in out), loop.copy()
+            t_end = track_frames(t0, seen, start.motion, sk, start.mk, kcfg, buf, tried, rule,
+                                 trial_loop)  # fmt: skip
+            score = _window_score(tried[1], frames.offsets, t0, t_end, t0 + window, cfg)
+            if best is None or score < best[0]:
+                best = (score, start, t_end, tried, trial_loop)
+        _, body, t, out, loop = best
+        identities, terms, roots, quats_out = out
+    if t == t0 or (len(starts) > 1 and t == t0 + window):
+        t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
     c1 = time.process_time()
     loop_s += c1 - c0
     while t < n_t:  # start again at frame t
@@ -337,6 +357,17 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         "n_markers": int(body.mk.next_id[0]),
         "restart_frames": np.array(restarts, dtype=np.int64),
     }
+
+
+def _window_score(terms, offsets, t0, t_end, t1, cfg) -> float:
+    """Eq. 4's mean frame score over frames t0 .. t1 of a track that ran to t_end; the
+    frames after t_end (the body was lost there) count as lost frames: f-hat at its cap,
+    every observation unlabeled and its CY term at the cap, every segment uncovered."""
+    alpha = np.asarray(ALPHA)
+    tracked = float((terms[t0:t_end] @ alpha).sum())
+    n_obs = np.diff(offsets[t_end : t1 + 1]).astype(np.float64)
+    lost = alpha[0] * cfg.fhat_cap + alpha[1] * cfg.cy_cap**2 * n_obs + alpha[2] + alpha[3]
+    return (tracked + float(lost.sum())) / max(t1 - t0, 1)
 
 
 def save_result(result: TrackResult, path, summary: dict | None = None):

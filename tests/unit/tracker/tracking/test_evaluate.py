@@ -84,3 +84,25 @@ def test_joint_errors_compared_in_chunks_equal_those_of_the_whole_recording(monk
     assert chunked.keys() == whole.keys()
     for key, value in whole.items():
         assert chunked[key] == pytest.approx(value, rel=1e-12), key
+
+
+def test_sides_right_tells_a_body_tracked_facing_backwards(human_recordings):
+    # the true pose holds every sided marker on its own side; the same pose turned half a
+    # turn about the vertical through the root holds them on the other side
+    from types import SimpleNamespace
+
+    from tracker.kernels.quaternion import quat_multiply
+    from tracker.tracking.evaluate import sides_right
+
+    rec = human_recordings[1]
+    sk = rec.truth.skeleton()
+    names = list(rec.truth.marker_names)
+    truth = SimpleNamespace(root=rec.truth.root, quaternions=rec.truth.quaternions)
+    turned_q = rec.truth.quaternions.copy()
+    half_turn = np.array([0.0, 0.0, 0.0, 1.0])  # w, x, y, z: half a turn about z
+    for t in range(len(turned_q)):
+        quat_multiply(half_turn, turned_q[t, 0].copy(), turned_q[t, 0])
+    turned = SimpleNamespace(root=rec.truth.root, quaternions=turned_q)
+    assert any(n.startswith(("l_", "r_")) for n in names), names
+    assert sides_right(rec, sk, truth) > 0.9
+    assert sides_right(rec, sk, turned) < 0.3

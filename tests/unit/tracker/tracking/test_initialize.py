@@ -49,3 +49,19 @@ def test_a_restart_can_keep_the_pose_it_held(human_recordings, tracked_default):
     assert len(with_held) == len(without) + 1
     assert with_held[0][0] <= without[0][0]
     assert np.linalg.norm(with_held[0][1] - held[0]) < 0.05
+
+
+def test_facings_are_the_best_fit_and_the_best_facing_the_other_way(human_recordings):
+    # the tracker follows both for a moment; each comes with its markers attached
+    from tracker.body.model import SkeletonArrays
+    from tracker.tracking.initialize import _angle_between, _heading, facings, fits
+    from tracker.tracking.track import TrackerSettings
+
+    rec = human_recordings[1]
+    arr = SkeletonArrays.from_skeleton(rec.truth.skeleton())
+    cloud = rec.frame(rec.truth.manual_start_frame or 0)
+    best = fits(arr, cloud, TrackerSettings())[0]
+    (root, quats, seg, off), (_, turned, seg2, _) = facings(arr, cloud, TrackerSettings())
+    assert np.array_equal(root, best[1]) and np.array_equal(quats, best[2])
+    assert abs(_angle_between(_heading(turned[0]), _heading(quats[0]))) > np.pi / 2
+    assert len(seg) == len(off) > 0.8 * len(cloud) and len(seg2) > 0

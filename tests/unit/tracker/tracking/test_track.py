@@ -214,3 +214,25 @@ def test_cov_counts_only_the_segments_a_set_marks(lowerbody):
     res = track(rec, rec.truth.skeleton(), markerset=mset, oracle=True)
     # nine of nineteen segments carry no marker: counted, COV would be about 9/19
     assert res.components["cov"] < 0.05
+
+
+def test_frames_after_a_loss_in_the_facing_window_score_as_lost_frames():
+    # of two starts, one lost after half the window and one tracked through it at a poor
+    # frame score, the one that held on is kept
+    from tracker.tracking.track import _window_score
+
+    cfg = TrackerSettings()
+    offsets = np.arange(0, 41, 4)  # 10 frames of 4 observations
+    terms = np.zeros((10, len(TERMS)))
+    lost_early = _window_score(terms, offsets, 0, 5, 10, cfg)
+    lost_frame = 1.0 * cfg.fhat_cap + 0.14 * 4 * cfg.cy_cap**2 + 0.05 + 0.06
+    assert lost_early == pytest.approx(lost_frame / 2)
+    terms[:, 0] = 0.04  # f-hat of every frame 0.04: poor, but tracked
+    held_on = _window_score(terms, offsets, 0, 10, 10, cfg)
+    assert held_on == pytest.approx(0.04) and held_on < lost_early
+
+
+def test_a_facing_window_longer_than_the_recording_tracks_it_to_the_end(tiny):
+    res = track(tiny, tiny.truth.skeleton(), settings=TrackerSettings(facing_window=60.0))
+    assert res.frames_tracked == tiny.n_frames and not np.isnan(res.root[-1]).any()
+    assert res.truth["labeling_accuracy"] > 0.95
