@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from tracker.body.kinematics import forward_kinematics
+from tracker.kernels.geometry import best_surface
 
 __all__ = [
     "COPY_TOL",
@@ -219,8 +220,9 @@ def sides_right(recording, skeleton, result, n_frames: int = 50) -> float:
         keep = side != ""
         if not keep.any():
             continue
-        z = recording.points[a:b][keep]
-        near = seg_side[_nearest_surface(z, bones.start[k], bones.end[k], skeleton.widths)]
+        start, end = bones.start[k], bones.end[k]
+        near = seg_side[[best_surface(z, start, end, skeleton.widths)[0]
+                         for z in recording.points[a:b][keep]]]  # fmt: skip
         counted = near != ""
         right += int((near[counted] == side[keep][counted]).sum())
         total += int(counted.sum())
@@ -234,14 +236,3 @@ def _side(name: str) -> str:
     if n[:2] in ("l_", "r_"):
         return n[0].upper()
     return n[0] if len(n) > 1 and n[0] in "LR" and n[1].isupper() else ""
-
-
-def _nearest_surface(z, start, end, widths) -> np.ndarray:
-    """Per point of z (n, 3), the segment whose cylinder surface (bone start-end, radius
-    width) is nearest."""
-    ab = end - start  # (S, 3)
-    ap = z[:, None, :] - start[None]  # (n, S, 3)
-    den = np.maximum((ab * ab).sum(-1), 1e-12)
-    u = np.clip((ap * ab[None]).sum(-1) / den, 0.0, 1.0)
-    d = np.linalg.norm(ap - u[..., None] * ab[None], axis=-1)
-    return np.argmin(np.abs(d - widths[None]), axis=1)

@@ -312,9 +312,8 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     loop = np.array([0, 0, 0, soft], dtype=np.int64)  # lost for, bad for, good for, wait
     out = (identities, terms, roots, quats_out)
     c0 = time.process_time()
-    t = t0
-    body = starts[0]
-    if len(starts) > 1:  # both facings, for a moment: the better one goes on
+    t, body = t0, starts[0]
+    if len(starts) > 1:  # both facings, for a moment: the better one goes on from where it is
         window = min(in_frames(cfg.facing_window, rec.rate, 1), n_t - t0)
         seen = frames._replace(offsets=frames.offsets[: t0 + window + 1])
         best = None
@@ -327,8 +326,8 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
                 best = (score, start, t_end, tried, trial_loop)
         _, body, t, out, loop = best
         identities, terms, roots, quats_out = out
-    if t == t0 or (len(starts) > 1 and t == t0 + window):
-        t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
+    # after a window that ended in a loss, this returns at once and the loop below restarts
+    t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
     c1 = time.process_time()
     loop_s += c1 - c0
     while t < n_t:  # start again at frame t
