@@ -45,7 +45,7 @@ class SkeletonBenchmark(Benchmark):
     # assignment, the half-turned fit and (at restarts) the held pose among the start fits;
     # 4: simulator version 4 (the sheep bends into turns smoothly) and the best start fit
     # tried moved down and up; 5: a marker moves to the bone across its nearer joint when
-    # it keeps still in that bone's frame (tracker.kernels.markers.moves_with_neighbour); 6: and
+    # it keeps still in that bone's frame (tracker.kernels.markers.neighbour_moves); 6: and
     # to a bone no marker holds when it keeps its distance to their joint; 7: a frame's
     # f-hat is capped (fhat_cap), COV asks whether a tracked marker lies on a segment's
     # surface; 8: the start fits' rigid stage solves the root's six degrees of freedom alone,

@@ -43,14 +43,16 @@ def _free_slot(mk_state, mk_last, t, recycle_after):
 
 
 @njit(cache=True)
-def moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
-    """Whether marker k (on segment s, seen at z, ``local`` in s's frame) should move to
-    a neighbouring segment across a joint: a marker belongs to the bone it moves with
-    (Schubert et al. 2015). Near a joint both bones' cylinders fit it alike, but only in
-    its own bone's frame does it stay put as the joint turns. Tracks, per marker, the mean
-    squared change of its position in both frames (``mk.own_change``, ``mk.other_change``
-    over ``mk.rig_frames`` frames; ``mk.functional`` tells which test). ``sk``, ``mk`` and
-    ``cfg`` are the :class:`~tracker.body.model.KernelSkeleton`,
+def neighbour_moves(obs, pair_obs, pair_mk, sk, mk, seen, start, end, rot, cfg, moved):
+    """Moves each confirmed marker paired this frame (observation ``pair_obs[n]`` of marker
+    ``pair_mk[n]``) to a neighbouring segment across a joint when it moves with that one:
+    a marker belongs to the bone it moves with (Schubert et al. 2015). Near a joint both
+    bones' cylinders fit it alike, but only in its own bone's frame does it stay put as the
+    joint turns. Tracks, per marker, the mean squared change of its position in both frames
+    (``mk.own_change``, ``mk.other_change`` over ``mk.rig_frames`` frames; ``mk.functional``
+    tells which test). A marker that moves takes its offset in the new bone's frame, and
+    ``seen`` (confirmed markers seen lately, per segment) follows; ``moved[n]`` says which
+    moved. ``sk``, ``mk`` and ``cfg`` are the :class:`~tracker.body.model.KernelSkeleton`,
     :class:`~tracker.tracking.records.MarkerState` and
     :class:`~tracker.tracking.records.KernelSettings`.
 
@@ -59,86 +61,112 @@ def moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
     though, while it turns in s's frame (a functional test, as for joint centres). That
     neighbour is tried first, across the joint nearer the marker, and the marker takes its
     position in that bone's frame as it is; the skin pull then brings the bone to it.
-    A segment that carries no markers (its marker set says so) takes none."""
+    A segment that carries no markers (its marker set says so) takes none.
+
+    One call per frame with the loop inside: a compiled call costs about 15 ns for every
+    array it is handed (reference counts), and a call per marker with these records cost a
+    quarter of a frame."""
     parent, body, bones, widths = sk.parent, sk.body, sk.bones, sk.widths
-    mk_off, mk_nb, mk_nb_off, mk_nb_dist = mk.off, mk.nb, mk.nb_off, mk.nb_dist
+    mk_seg, mk_off, mk_anchor, mk_alt_n = mk.seg, mk.off, mk.anchor, mk.alt_n
+    mk_nb, mk_nb_off, mk_nb_dist = mk.nb, mk.nb_off, mk.nb_dist
     rate, rigid_ratio, rigid_frames = cfg.offset_rate, cfg.rigid_ratio, cfg.rigid_frames
     tolerance = cfg.surface_tolerance
-    nb = mk_nb[k]
-    if nb < 0:
-        b = bones[s]
-        ln2 = b[0] ** 2 + b[1] ** 2 + b[2] ** 2
-        u = (local[0] * b[0] + local[1] * b[1] + local[2] * b[2]) / ln2
-        best = 1e300
-        for c in range(parent.shape[0]):  # an unseen bone across the nearer joint
-            if (
-                seen[c] == 0
-                and sk.marker_limit[c] > 0
-                and body[c] != body[s]
-                and ((parent[c] == s and u >= 0.5) or (c == parent[s] and u < 0.5))
-            ):
-                rho = joint_distance(z, s, c, parent, start)
-                bc = bones[c]
-                reach = np.sqrt(bc[0] ** 2 + bc[1] ** 2 + bc[2] ** 2) + widths[c]
-                if rho < reach and rho < best:
-                    best, nb = rho, c
-        if nb >= 0:
+    local = np.empty(3)
+    there = np.empty(3)
+    q = np.empty(3)
+    for n in range(pair_obs.shape[0]):
+        moved[n] = False
+        k = pair_mk[n]
+        if mk.state[k] != CONFIRMED:
+            continue
+        z = obs[pair_obs[n]]
+        s = mk_seg[k]
+        to_local(z, start[s], rot[body[s]], local)
+        nb = mk_nb[k]
+        if nb < 0:
+            b = bones[s]
+            ln2 = b[0] ** 2 + b[1] ** 2 + b[2] ** 2
+            u = (local[0] * b[0] + local[1] * b[1] + local[2] * b[2]) / ln2
+            best = 1e300
+            for c in range(parent.shape[0]):  # an unseen bone across the nearer joint
+                if (
+                    seen[c] == 0
+                    and sk.marker_limit[c] > 0
+                    and body[c] != body[s]
+                    and ((parent[c] == s and u >= 0.5) or (c == parent[s] and u < 0.5))
+                ):
+                    rho = joint_distance(z, s, c, parent, start)
+                    bc = bones[c]
+                    reach = np.sqrt(bc[0] ** 2 + bc[1] ** 2 + bc[2] ** 2) + widths[c]
+                    if rho < reach and rho < best:
+                        best, nb = rho, c
+            if nb >= 0:
+                mk_nb[k] = nb
+                mk_nb_dist[k] = best
+                mk.own_change[k] = mk.other_change[k] = 0.0
+                mk.rig_frames[k] = 0
+                mk.functional[k] = True
+                continue
+            for c in range(parent.shape[0]):  # the bone across the nearer joint that turns
+                if (
+                    (c == parent[s] or parent[c] == s)
+                    and body[c] != body[s]
+                    and sk.marker_limit[c] > 0
+                ):
+                    e = abs(closest_on_bone(z, start[c], end[c], q) - widths[c])
+                    if e < best:
+                        best, nb = e, c
+            if nb < 0:
+                continue
             mk_nb[k] = nb
-            mk_nb_dist[k] = best
+            to_local(z, start[nb], rot[body[nb]], mk_nb_off[k])
             mk.own_change[k] = mk.other_change[k] = 0.0
             mk.rig_frames[k] = 0
-            mk.functional[k] = True
-            return False
-        q = np.empty(3)  # the bone across the nearer joint that turns against s
-        for c in range(parent.shape[0]):
-            if (c == parent[s] or parent[c] == s) and body[c] != body[s] and sk.marker_limit[c] > 0:
-                e = abs(closest_on_bone(z, start[c], end[c], q) - widths[c])
-                if e < best:
-                    best, nb = e, c
-        if nb < 0:
-            return False
-        mk_nb[k] = nb
-        to_local(z, start[nb], rot[body[nb]], mk_nb_off[k])
-        mk.own_change[k] = mk.other_change[k] = 0.0
-        mk.rig_frames[k] = 0
-        mk.functional[k] = False
-        return False
-    own = 0.0
-    other = 0.0
-    for x in range(3):
-        own += (local[x] - mk_off[k, x]) ** 2
-    functional = mk.functional[k]
-    if functional and seen[nb] > 0:  # another marker holds it now: test in its frame
-        mk_nb[k] = -1
-        return False
-    if functional:
-        rho = joint_distance(z, s, nb, parent, start)
-        other = (rho - mk_nb_dist[k]) ** 2
-        mk_nb_dist[k] += rate * (rho - mk_nb_dist[k])
-    else:
-        there = np.empty(3)
-        to_local(z, start[nb], rot[body[nb]], there)
+            mk.functional[k] = False
+            continue
+        own = 0.0
+        other = 0.0
         for x in range(3):
-            other += (there[x] - mk_nb_off[k, x]) ** 2
-            mk_nb_off[k, x] += rate * (there[x] - mk_nb_off[k, x])
-    w = 1.0 / rigid_frames
-    mk.own_change[k] += w * (own - mk.own_change[k])
-    mk.other_change[k] += w * (other - mk.other_change[k])
-    mk.rig_frames[k] += 1
-    floor, ratio = cfg.rigid_floor, rigid_ratio
-    if functional:
-        floor, ratio = cfg.functional_floor, cfg.functional_ratio
-    if not (
-        mk.rig_frames[k] >= rigid_frames
-        and mk.own_change[k] > floor**2
-        and mk.other_change[k] < ratio * mk.own_change[k]
-    ):
-        return False
-    if functional:
-        to_local(z, start[nb], rot[body[nb]], mk_nb_off[k])
-        return True
-    q = np.empty(3)  # and it lies on that bone's cylinder as well
-    return abs(closest_on_bone(z, start[nb], end[nb], q) - widths[nb]) < tolerance
+            own += (local[x] - mk_off[k, x]) ** 2
+        functional = mk.functional[k]
+        if functional and seen[nb] > 0:  # another marker holds it now: test in its frame
+            mk_nb[k] = -1
+            continue
+        if functional:
+            rho = joint_distance(z, s, nb, parent, start)
+            other = (rho - mk_nb_dist[k]) ** 2
+            mk_nb_dist[k] += rate * (rho - mk_nb_dist[k])
+        else:
+            to_local(z, start[nb], rot[body[nb]], there)
+            for x in range(3):
+                other += (there[x] - mk_nb_off[k, x]) ** 2
+                mk_nb_off[k, x] += rate * (there[x] - mk_nb_off[k, x])
+        w = 1.0 / rigid_frames
+        mk.own_change[k] += w * (own - mk.own_change[k])
+        mk.other_change[k] += w * (other - mk.other_change[k])
+        mk.rig_frames[k] += 1
+        floor, ratio = cfg.rigid_floor, rigid_ratio
+        if functional:
+            floor, ratio = cfg.functional_floor, cfg.functional_ratio
+        if not (
+            mk.rig_frames[k] >= rigid_frames
+            and mk.own_change[k] > floor**2
+            and mk.other_change[k] < ratio * mk.own_change[k]
+        ):
+            continue
+        if functional:
+            to_local(z, start[nb], rot[body[nb]], mk_nb_off[k])
+        elif abs(closest_on_bone(z, start[nb], end[nb], q) - widths[nb]) >= tolerance:
+            continue  # it must lie on that bone's cylinder as well
+        seen[s] -= 1
+        seen[nb] += 1
+        mk_seg[k] = nb
+        mk_nb[k] = -1
+        for x in range(3):
+            mk_off[k, x] = mk_nb_off[k, x]
+            mk_anchor[k, x] = mk_nb_off[k, x]
+        mk_alt_n[k] = 0
+        moved[n] = True
 
 
 @njit(cache=True)
@@ -179,7 +207,7 @@ def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
     start, end, rot, pred = buf.start, buf.end, buf.rot, buf.pred
     mk_seg, mk_off, mk_state, mk_hits, mk_last = mk.seg, mk.off, mk.state, mk.hits, mk.last
     mk_alt, mk_alt_n, mk_id, mk_anchor, mk_nb = mk.alt, mk.alt_n, mk.ids, mk.anchor, mk.nb
-    mk_nb_off, n_ids, recycle_after = mk.nb_off, mk.next_id[0], cfg.recycle
+    n_ids, recycle_after = mk.next_id[0], cfg.recycle
     offset_rate, skin_pull, confirm_hits = cfg.offset_rate, cfg.skin_pull, cfg.confirm_hits
     switch_margin, switch_frames, max_slide = cfg.switch_margin, cfg.switch_frames, cfg.max_slide
     surface_tolerance, clearance = cfg.surface_tolerance, cfg.clearance
@@ -188,23 +216,18 @@ def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
     for k in range(mk_state.shape[0]):
         if mk_state[k] == CONFIRMED and mk_last[k] > t - recycle_after:
             seen[mk_seg[k]] += 1
+    moved = np.zeros(pair_obs.shape[0], dtype=np.bool_)
+    if not cfg.oracle:
+        neighbour_moves(obs, pair_obs, pair_mk, sk, mk, seen, start, end, rot, cfg, moved)
     for n in range(pair_obs.shape[0]):
         i, k = pair_obs[n], pair_mk[n]
         s = mk_seg[k]
         z = obs[i]
-        to_local(z, start[s], rot[body[s]], local)
-        if mk_state[k] == CONFIRMED and not cfg.oracle:
-            if moves_with_neighbour(k, z, local, s, sk, mk, seen, start, end, rot, cfg):
-                c = mk_nb[k]
-                seen[s] -= 1
-                seen[c] += 1
-                s = mk_seg[k] = c
-                mk_nb[k] = -1
-                for x in range(3):
-                    mk_off[k, x] = mk_nb_off[k, x]
-                    mk_anchor[k, x] = mk_nb_off[k, x]
-                    local[x] = mk_nb_off[k, x]
-                mk_alt_n[k] = 0
+        if moved[n]:  # its offset in the bone it moved to
+            for x in range(3):
+                local[x] = mk_off[k, x]
+        else:
+            to_local(z, start[s], rot[body[s]], local)
         rate = offset_rate if mk_state[k] == CONFIRMED else cfg.tentative_rate
         for x in range(3):
             local[x] = mk_off[k, x] + rate * (local[x] - mk_off[k, x])

@@ -10,7 +10,7 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
     one flexes."""
     from tracker.body.model import KernelSkeleton
     from tracker.kernels.kinematics import to_local
-    from tracker.kernels.markers import moves_with_neighbour
+    from tracker.kernels.markers import CONFIRMED, neighbour_moves
     from tracker.kernels.quaternion import quat_to_matrix
     from tracker.tracking.records import new_markers
     from tracker.tracking.settings import TrackerSettings, kernel_settings
@@ -27,7 +27,8 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
     sk = KernelSkeleton(parent, body, bones, widths, *(np.zeros(1) for _ in range(4)),
                         np.array([2, 2]))  # fmt: skip
     cfg = kernel_settings(TrackerSettings(), 100.0)
-    mk, local = None, np.empty(3)
+    mk, local, moved = None, np.empty(3), np.zeros(1, dtype=bool)
+    pair = np.zeros(1, dtype=np.int64)
     for t in range(frames):
         half = 0.25 * np.sin(2 * np.pi * t / 100)  # +-29 degrees of flexion at 1 Hz
         quat_to_matrix(np.array([np.cos(half), 0.0, np.sin(half), 0.0]), true_metatarsus)
@@ -38,9 +39,10 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
         to_local(z, start[0], rot[0], local)
         if mk is None:
             mk = new_markers(1)
-            mk.off[0] = local
-        if moves_with_neighbour(0, z, local, 0, sk, mk, seen, start, end, rot, cfg):
-            assert mk.nb[0] == 1
+            mk.off[0], mk.seg[0], mk.state[0] = local, 0, CONFIRMED
+        neighbour_moves(z[None], pair, pair, sk, mk, seen, start, end, rot, cfg, moved)
+        if moved[0]:
+            assert mk.seg[0] == 1
             return t
         mk.off[0] += 0.05 * (local - mk.off[0])
     return None
