@@ -4,7 +4,7 @@ import numpy as np
 from numba import njit
 
 from tracker.kernels.geometry import best_marked_surface, closest_on_bone
-from tracker.kernels.kinematics import apply_increment, forward_kinematics, joint_centre
+from tracker.kernels.kinematics import apply_increment, forward_kinematics, joint_centres
 from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
 from tracker.kernels.solve import limit_cost, tree_cholesky_solve
 
@@ -21,7 +21,7 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
     jac = np.empty(n)
     nz = np.empty(3 + 3 * depth, dtype=np.int64)  # the unknowns a point's row can touch
     q = np.empty(3)
-    c = np.empty(3)
+    c = joint_centres(root, start, body_seg)
     nrm = np.empty(3)
     cost = 0.0
     for i in range(obs.shape[0]):
@@ -43,8 +43,7 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
         nz[0], nz[1], nz[2] = 0, 1, 2
         while m < depth and anc[b, m] >= 0:
             a = anc[b, m]
-            joint_centre(a, root, start, body_seg, c)
-            wx, wy, wz = q[0] - c[0], q[1] - c[1], q[2] - c[2]
+            wx, wy, wz = q[0] - c[a, 0], q[1] - c[a, 1], q[2] - c[a, 2]
             o = 3 + 3 * a  # -(w x n)
             jac[o] = -(wy * nrm[2] - wz * nrm[1])
             jac[o + 1] = -(wz * nrm[0] - wx * nrm[2])

@@ -115,13 +115,23 @@ def nearest_marked_surface(dist_row, widths, limit):
 def best_marked_surface(z, start, end, widths, limit):
     """Segment whose cylinder surface lies closest to z, and that distance |d - W|, among
     the segments that carry markers (``limit`` > 0)."""
-    q = np.empty(3)
     best = 1e300
     best_s = -1
     for s in range(start.shape[0]):
         if limit[s] == 0:
             continue
-        e = abs(closest_on_bone(z, start[s], end[s], q) - widths[s])
+        # closest_on_bone's arithmetic, written out: no point array to allocate per call
+        abx, aby, abz = end[s, 0] - start[s, 0], end[s, 1] - start[s, 1], end[s, 2] - start[s, 2]
+        den = abx * abx + aby * aby + abz * abz
+        u = 0.0
+        if den > 0.0:
+            u = (z[0] - start[s, 0]) * abx + (z[1] - start[s, 1]) * aby
+            u = (u + (z[2] - start[s, 2]) * abz) / den
+            u = min(1.0, max(0.0, u))
+        dx = z[0] - (start[s, 0] + u * abx)
+        dy = z[1] - (start[s, 1] + u * aby)
+        dz = z[2] - (start[s, 2] + u * abz)
+        e = abs(np.sqrt(dx * dx + dy * dy + dz * dz) - widths[s])
         if e < best:
             best = e
             best_s = s

@@ -77,12 +77,16 @@ def apply_increment(root, quats, rot, body_parent, dx, scale):
 
 
 @njit(cache=True)
-def joint_centre(b, root, start, body_seg, out):
-    if b == 0:
-        out[0], out[1], out[2] = root[0], root[1], root[2]
-    else:
+def joint_centres(root, start, body_seg):
+    """(n_bodies, 3): the joint every body turns about (the root for body 0). Computed once
+    per call of a normal-equation kernel and read in its loops: a compiled helper called
+    per marker and ancestor cost two thirds of that kernel in reference counts."""
+    out = np.empty((body_seg.shape[0], 3))
+    out[0, 0], out[0, 1], out[0, 2] = root[0], root[1], root[2]
+    for b in range(1, body_seg.shape[0]):
         s = body_seg[b]
-        out[0], out[1], out[2] = start[s, 0], start[s, 1], start[s, 2]
+        out[b, 0], out[b, 1], out[b, 2] = start[s, 0], start[s, 1], start[s, 2]
+    return out
 
 
 @njit(cache=True)

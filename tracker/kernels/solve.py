@@ -4,7 +4,7 @@ l(C_t), and the marker residuals' cost and normal equations."""
 import numpy as np
 from numba import njit
 
-from tracker.kernels.kinematics import joint_centre
+from tracker.kernels.kinematics import joint_centres
 from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
 
 
@@ -178,7 +178,7 @@ def marker_normal_equations(root, start, rot, sk, mk_seg, mk_off, pair_mk, pair_
     body, body_seg, anc = sk.body, sk.body_seg, sk.anc
     depth = anc.shape[1]
     v = np.empty((depth, 3))
-    c = np.empty(3)
+    c = joint_centres(root, start, body_seg)
     p = np.empty(3)
     cost = 0.0
     for n in range(pair_mk.shape[0]):
@@ -198,8 +198,8 @@ def marker_normal_equations(root, start, rot, sk, mk_seg, mk_off, pair_mk, pair_
         rx, ry, rz = w * rx, w * ry, w * rz
         m = 0
         while m < depth and anc[b, m] >= 0:
-            joint_centre(anc[b, m], root, start, body_seg, c)
-            v[m, 0], v[m, 1], v[m, 2] = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+            a = anc[b, m]
+            v[m, 0], v[m, 1], v[m, 2] = p[0] - c[a, 0], p[1] - c[a, 1], p[2] - c[a, 2]
             m += 1
         g[0] += rx
         g[1] += ry
