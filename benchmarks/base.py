@@ -9,6 +9,7 @@ the budget axis; CPU and wall time are recorded beside it in ``info``.
 
 from __future__ import annotations
 
+import numbers
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -18,11 +19,25 @@ from ConfigSpace import Configuration, ConfigurationSpace
 
 from bonebench.errors import BonebenchError
 
-__all__ = ["Benchmark", "ConfigurationError", "Evaluation"]
+__all__ = ["Benchmark", "ConfigurationError", "Evaluation", "fidelity_problem"]
 
 
 class ConfigurationError(BonebenchError, ValueError):
     """A configuration names unknown parameters, misses some, or leaves the space."""
+
+
+def fidelity_problem(space: ConfigurationSpace, fidelity: dict) -> str | None:
+    """What is wrong with ``fidelity`` (name -> value) in the fidelity ``space``: the unknown
+    names, or the first value outside its range, as one message; None when it fits. The
+    benchmark's check and the optimizers' check of what they suggest share it."""
+    unknown = sorted(set(fidelity) - set(space.keys()))
+    if unknown:
+        return f"unknown fidelities {unknown}; known: {sorted(space.keys())}"
+    for name, value in fidelity.items():
+        hp = space[name]
+        if not isinstance(value, numbers.Real) or not hp.lower <= value <= hp.upper:
+            return f"fidelity {name}={value!r} outside [{hp.lower}, {hp.upper}]"
+    return None
 
 
 @dataclass(frozen=True)
@@ -116,18 +131,11 @@ class Benchmark(ABC):
         """Every fidelity of the space, at ``fidelity``'s value or its default (the highest);
         one :class:`ConfigurationError` naming what is unknown or out of range."""
         space = self._fidelity_space()
-        given = dict(fidelity or {})
-        unknown = sorted(set(given) - set(space.keys()))
-        if unknown:
-            raise ConfigurationError(f"{self.name}: unknown fidelities {unknown}; known: "
-                                     f"{sorted(space.keys())}")  # fmt: skip
-        out = {}
-        for name, hp in space.items():
-            v = given.get(name, hp.default_value)
-            if not hp.lower <= v <= hp.upper:
-                raise ConfigurationError(f"{self.name}: fidelity {name}={v!r} outside "
-                                         f"[{hp.lower}, {hp.upper}]")  # fmt: skip
-            out[name] = v
+        out = {name: hp.default_value for name, hp in space.items()}
+        out.update(fidelity or {})
+        problem = fidelity_problem(space, out)
+        if problem:
+            raise ConfigurationError(f"{self.name}: {problem}")
         return out
 
     def evaluate(

@@ -33,6 +33,7 @@ from importlib.metadata import packages_distributions
 
 from ConfigSpace import Configuration, ConfigurationSpace
 
+from benchmarks.base import fidelity_problem
 from bonebench.errors import BonebenchError
 
 __all__ = ["FIRST_CRASH_LOSS", "Optimizer", "OptimizerError", "Trial", "crash_loss"]
@@ -159,14 +160,9 @@ class Optimizer(ABC):
                 f"{self.name}: suggested fidelity {fidelity} without declaring "
                 "multi_fidelity = True (or was given no fidelity space)"
             )
-        for name, value in fidelity.items():
-            if name not in space:
-                raise OptimizerError(f"{self.name}: suggested unknown fidelity {name!r}; known: "
-                                     f"{sorted(space.keys())}")  # fmt: skip
-            hp = space[name]
-            if not isinstance(value, int | float) or not hp.lower <= value <= hp.upper:
-                raise OptimizerError(f"{self.name}: fidelity {name}={value!r} outside "
-                                     f"[{hp.lower}, {hp.upper}]")  # fmt: skip
+        problem = fidelity_problem(space, fidelity)
+        if problem:
+            raise OptimizerError(f"{self.name}: suggested {problem}")
 
     def incumbent(self) -> dict | None:
         """Best configuration so far (lowest mean loss over what was told of it); for a

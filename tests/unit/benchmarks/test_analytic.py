@@ -62,3 +62,12 @@ def test_multi_fidelity_branin_is_branin_at_full_budget_and_nears_it_as_the_budg
                 for z in (0.1, 0.5, 0.9)]  # fmt: skip
         assert gaps[0] >= gaps[1] >= gaps[2]
     assert mf.evaluate(points[0], fidelity={"budget": 0.25}).cost == 0.25
+
+
+def test_a_fidelity_that_is_no_number_is_refused_by_name_not_by_a_type_error():
+    from benchmarks.analytic import MultiFidelityBranin
+
+    mf = MultiFidelityBranin()
+    cfg = mf.configuration_space().get_default_configuration()
+    with pytest.raises(ConfigurationError, match="fidelity budget='all' outside"):
+        mf.evaluate(cfg, fidelity={"budget": "all"})
