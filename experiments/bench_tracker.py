@@ -132,6 +132,8 @@ def _fps(recordings, skeletons, baseline=None) -> dict:
         "frames": frames,
         "restarts": sum(r.reinitializations for r in results),
         "time_shares": _time_shares(results),
+        # frames the facing window's losing starts tracked, per frame of the tracks
+        "lookahead_share": round(sum(r.timing["lookahead_frames"] for r in results) / frames, 3),
     }
     if baseline is not None:
         out["baseline_fps"] = round(frames / base_cpu)
@@ -211,6 +213,8 @@ def bench_tracker(
                 "truth_fps": at_truth["fps"],
                 "box_fps": box["fps"],
                 "box_restarts_per_track": round(box["restarts"] / n_box, 2),
+                "truth_lookahead_share": at_truth["lookahead_share"],
+                "box_lookahead_share": box["lookahead_share"],
                 "truth_time_shares": at_truth["time_shares"],
                 "box_time_shares": box["time_shares"],
             }

@@ -282,6 +282,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     buf = Buffers(rot=np.empty((nb, 3, 3)), start=np.empty((ns, 3)), end=np.empty((ns, 3)),
                   pred=np.zeros((cap, 3)), clock=np.zeros(len(PHASES), dtype=np.int64))  # fmt: skip
     fit_s = loop_s = 0.0
+    lookahead = 0  # frames tracked by the starts that lost the facing window
     hits = confirm_hits(cfg, rec.rate)
     roots = np.full((n_t, 3), np.nan)
     quats_out = np.full((n_t, nb, 4), np.nan)
@@ -315,16 +316,8 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     t, body = t0, starts[0]
     if len(starts) > 1:  # both facings, for a moment: the better one goes on from where it is
         window = min(in_frames(cfg.facing_window, rec.rate, 1), n_t - t0)
-        seen = frames._replace(offsets=frames.offsets[: t0 + window + 1])
-        best = None
-        for start in starts:
-            tried, trial_loop = tuple(a.copy() for a in out), loop.copy()
-            t_end = track_frames(t0, seen, start.motion, sk, start.mk, kcfg, buf, tried, rule,
-                                 trial_loop)  # fmt: skip
-            score = _window_score(tried[1], frames.offsets, t0, t_end, t0 + window, cfg)
-            if best is None or score < best[0]:
-                best = (score, start, t_end, tried, trial_loop)
-        _, body, t, out, loop = best
+        body, t, out, loop, lookahead = _better_start(starts, frames, t0, window, sk, kcfg, buf,
+                                                      out, rule, loop, cfg)  # fmt: skip
         identities, terms, roots, quats_out = out
     # after a window that ended in a loss, this returns at once and the loop below restarts
     t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
@@ -347,6 +340,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         "timing": {
             "start_fits_s": fit_s,
             "frame_loop_s": loop_s,
+            "lookahead_frames": lookahead,
             "phase_ticks": dict(zip(PHASES, buf.clock.tolist(), strict=True)),
         },  # fmt: skip
         "root": roots,
@@ -356,6 +350,41 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         "n_markers": int(body.mk.next_id[0]),
         "restart_frames": np.array(restarts, dtype=np.int64),
     }
+
+
+def _better_start(starts, frames, t0, window, sk, kcfg, buf, out, rule, loop, cfg, step=None):
+    """The start that tracks frames t0 .. t0 + ``window`` with the lowest Eq. 4 frame score
+    (:func:`_window_score`; the first on a tie), tracked that far: (body, frame reached,
+    outputs, loop state). The first start is tracked through the window; each later one in
+    steps of ``step`` frames (a tenth of the window), and given up once its score so far
+    exceeds the best one's (a frame's score is never negative, so the rest of the window
+    cannot bring it back): the same choice as tracking every start through the window, at
+    less cost. Also returns the frames tracked by the starts not kept."""
+    t1 = t0 + window
+    step = step or max(1, window // 10)
+    best = None
+    tracked = 0
+    for start in starts:
+        tried, trial_loop = tuple(a.copy() for a in out), loop.copy()
+        t_end, given_up = t0, False
+        while not given_up:
+            upto = t1 if best is None else min(t_end + step, t1)
+            seen = frames._replace(offsets=frames.offsets[: upto + 1])
+            t_end = track_frames(t_end, seen, start.motion, sk, start.mk, kcfg, buf, tried, rule,
+                                 trial_loop)  # fmt: skip
+            if t_end < upto or upto == t1:  # lost (the rest counts as lost frames), or done
+                break
+            so_far = _window_score(tried[1], frames.offsets, t0, t_end, t_end, cfg)
+            # so far over the window's length; the margin covers the rounding of the sums
+            given_up = so_far * (t_end - t0) / window > best[0] * (1.0 + 1e-9)
+        tracked += t_end - t0
+        if given_up:
+            continue
+        score = _window_score(tried[1], frames.offsets, t0, t_end, t1, cfg)
+        if best is None or score < best[0]:
+            best = (score, start, t_end, tried, trial_loop)
+    _, body, t, out, loop = best
+    return body, t, out, loop, tracked - (t - t0)
 
 
 def _window_score(terms, offsets, t0, t_end, t1, cfg) -> float:

@@ -236,3 +236,22 @@ def test_a_facing_window_longer_than_the_recording_tracks_it_to_the_end(tiny):
     res = track(tiny, tiny.truth.skeleton(), settings=TrackerSettings(facing_window=60.0))
     assert res.frames_tracked == tiny.n_frames and not np.isnan(res.root[-1]).any()
     assert res.truth["labeling_accuracy"] > 0.95
+
+
+def test_a_start_given_up_early_in_the_facing_window_is_one_that_would_have_lost(tiny, monkeypatch):
+    # giving a start up once its score so far exceeds the best one's must choose what
+    # tracking every start through the window chooses, for fewer frames
+    from tracker.tracking import track as tracking
+
+    template = tiny.truth.skeleton().template
+    rng = np.random.default_rng(0)  # a skeleton from the search box whose facings part early
+    scale = [rng.uniform(0.5, 2.0, template.n_parameters) for _ in range(9)][-1]
+    skeleton = template.skeleton(template.default_parameters() * scale)
+    early = track(tiny, skeleton)
+    better_start = tracking._better_start
+    monkeypatch.setattr(tracking, "_better_start",
+                        lambda *a: better_start(*a, step=len(tiny.offsets)))  # fmt: skip
+    through = track(tiny, skeleton)
+    assert early.timing["lookahead_frames"] < through.timing["lookahead_frames"]
+    np.testing.assert_array_equal(early.identities, through.identities)
+    assert early.loss == through.loss
