@@ -16,3 +16,36 @@ are in topological order (a parent before its children), as
 - :mod:`~tracker.kernels.markers`: marker bookkeeping after each solve
 - :mod:`~tracker.kernels.frame`: the per-frame drivers
 """
+
+import hashlib as _hashlib
+import os as _os
+from pathlib import Path as _Path
+
+
+def drop_stale_cache(here: _Path = _Path(__file__).parent) -> None:
+    """Delete numba's cached machine code of this package when any kernel's source changed.
+
+    numba checks only a function's own file when it loads a cached function, yet a kernel
+    carries the compiled code of the kernels it calls from other files: after an edit of
+    ``markers.py`` alone, ``frame.py``'s cached frame loop would go on running the old
+    bookkeeping, silently. So a digest of every kernel source is kept beside the cache,
+    and a changed digest clears it (everything compiles once, about a minute). Only the
+    default cache beside the sources is guarded (not a ``NUMBA_CACHE_DIR``)."""
+    cache = here / "__pycache__"
+    if _os.environ.get("NUMBA_CACHE_DIR") or not cache.is_dir():
+        return
+    digest = _hashlib.sha256()
+    for path in sorted(here.glob("*.py")):
+        digest.update(path.name.encode() + path.read_bytes())
+    stamp = cache / "kernels-source.sha256"
+    try:
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return
+        for path in [*cache.glob("*.nbi"), *cache.glob("*.nbc")]:
+            path.unlink(missing_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # a read-only install: numba then caches elsewhere or not at all
+        return
+
+
+drop_stale_cache()
