@@ -15,6 +15,8 @@ def cloud_normal_equations(obs, use, root, start, end, rot, sk, scale, weight, h
     rho(d - W) = scale^2 log(1 + ((d - W) / scale)^2), times ``weight``; with
     ``accumulate``, its Gauss-Newton terms (IRLS weights) are added into h and g.
     Moving a bone rigidly moves its closest point q: d(d) = -n . (dx + sum_a dw_a x (q - c_a))."""
+    if obs.shape[0] == 0:  # the per-frame solve's case: nothing to allocate or add
+        return 0.0
     widths, body, body_seg, anc = sk.widths, sk.body, sk.body_seg, sk.anc
     n = h.shape[0]
     depth = anc.shape[1]
