@@ -281,7 +281,7 @@ def _surrogate_compare(args) -> int:
 def _run(args) -> int:
     from runner import load_study, run_study
 
-    study = load_study(args.study, name=args.name)
+    study = load_study(args.study, name=args.name, master_seed=args.master_seed)
     summary = run_study(
         study, root=args.results, scheduler=args.scheduler, workers=args.workers,
         progress=not args.quiet,
@@ -502,6 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study", help="study file, e.g. studies/smoke.toml")
     p.add_argument("--results", default=None, help="results folder (default results/<name>)")
     p.add_argument("--name", default=None, help="study name (default: the file's)")
+    p.add_argument("--master-seed", type=int, default=None,
+                   help="the file's master_seed replaced: the same study with other run seeds")
     p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -109,8 +109,9 @@ class Study:
         return need
 
 
-def load_study(path: str | Path, name: str | None = None) -> Study:
-    """Read and check a study file; ``name`` overrides its ``name``."""
+def load_study(path: str | Path, name: str | None = None, master_seed: int | None = None) -> Study:
+    """Read and check a study file; ``name`` overrides its ``name``, ``master_seed`` its
+    ``master_seed`` (the same study with other run seeds, for a second look at a ranking)."""
     path = Path(path)
     try:
         raw = tomllib.loads(path.read_text())
@@ -118,6 +119,8 @@ def load_study(path: str | Path, name: str | None = None) -> Study:
         raise StudyError(f"{path}: no such study file") from None
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"{path}: not valid TOML: {exc}") from None
+    if master_seed is not None:
+        raw["master_seed"] = master_seed
     return study_from_dict(raw, path=path, name=name)
 
 

@@ -96,3 +96,14 @@ def test_the_log_scale_study_is_the_default_studys_eq4_sets_with_the_box_in_log(
 
     assert eq4(log) == eq4(default)
     assert all(r.benchmark_options == {"log_scale": True} for r in log.runs)
+
+
+def test_another_master_seed_gives_the_same_runs_with_other_seeds():
+    default = load_study(STUDIES / "default.toml")
+    other = load_study(STUDIES / "default.toml", master_seed=default.master_seed + 1)
+
+    def without_seed(study):
+        return [(r.dataset, r.profile, r.optimizer, r.budget, r.data_seed) for r in study.runs]
+
+    assert without_seed(other) == without_seed(default)
+    assert all(a.seed != b.seed for a, b in zip(default.runs, other.runs, strict=True))
