@@ -502,8 +502,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study", help="study file, e.g. studies/smoke.toml")
     p.add_argument("--results", default=None, help="results folder (default results/<name>)")
     p.add_argument("--name", default=None, help="study name (default: the file's)")
-    p.add_argument("--master-seed", type=int, default=None,
-                   help="the file's master_seed replaced: the same study with other run seeds")
+    p.add_argument(
+        "--master-seed",
+        type=int,
+        default=None,
+        help="the file's master_seed replaced: the same study with other run seeds",
+    )
     p.add_argument("--scheduler", default=None, help="address of a Dask scheduler")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
