@@ -43,14 +43,15 @@ def _free_slot(mk_state, mk_last, t, recycle_after):
 
 
 @njit(cache=True)
-def neighbour_moves(obs, pair_obs, pair_mk, sk, mk, seen, start, end, rot, cfg, moved):
+def neighbour_moves(obs, pair_obs, pair_mk, local_of, sk, mk, seen, start, end, rot, cfg, moved):
     """Moves each confirmed marker paired this frame (observation ``pair_obs[n]`` of marker
     ``pair_mk[n]``) to a neighbouring segment across a joint when it moves with that one:
     a marker belongs to the bone it moves with (Schubert et al. 2015). Near a joint both
     bones' cylinders fit it alike, but only in its own bone's frame does it stay put as the
     joint turns. Tracks, per marker, the mean squared change of its position in both frames
     (``mk.own_change``, ``mk.other_change`` over ``mk.rig_frames`` frames; ``mk.functional``
-    tells which test). A marker that moves takes its offset in the new bone's frame, and
+    tells which test). ``local_of[n]`` is pair n's observation in its marker's segment frame.
+    A marker that moves takes its offset in the new bone's frame, and
     ``seen`` (confirmed markers seen lately, per segment) follows; ``moved[n]`` says which
     moved. ``sk``, ``mk`` and ``cfg`` are the :class:`~tracker.body.model.KernelSkeleton`,
     :class:`~tracker.tracking.records.MarkerState` and
@@ -71,7 +72,6 @@ def neighbour_moves(obs, pair_obs, pair_mk, sk, mk, seen, start, end, rot, cfg, 
     mk_nb, mk_nb_off, mk_nb_dist = mk.nb, mk.nb_off, mk.nb_dist
     rate, rigid_ratio, rigid_frames = cfg.offset_rate, cfg.rigid_ratio, cfg.rigid_frames
     tolerance = cfg.surface_tolerance
-    local = np.empty(3)
     there = np.empty(3)
     q = np.empty(3)
     for n in range(pair_obs.shape[0]):
@@ -81,7 +81,7 @@ def neighbour_moves(obs, pair_obs, pair_mk, sk, mk, seen, start, end, rot, cfg, 
             continue
         z = obs[pair_obs[n]]
         s = mk_seg[k]
-        to_local(z, start[s], rot[body[s]], local)
+        local = local_of[n]
         nb = mk_nb[k]
         if nb < 0:
             b = bones[s]
@@ -216,18 +216,20 @@ def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
     for k in range(mk_state.shape[0]):
         if mk_state[k] == CONFIRMED and mk_last[k] > t - recycle_after:
             seen[mk_seg[k]] += 1
+    local_of = np.empty((pair_obs.shape[0], 3))  # each pair's point in its segment's frame
+    for n in range(pair_obs.shape[0]):
+        s = mk_seg[pair_mk[n]]
+        to_local(obs[pair_obs[n]], start[s], rot[body[s]], local_of[n])
     moved = np.zeros(pair_obs.shape[0], dtype=np.bool_)
     if not cfg.oracle:
-        neighbour_moves(obs, pair_obs, pair_mk, sk, mk, seen, start, end, rot, cfg, moved)
+        neighbour_moves(obs, pair_obs, pair_mk, local_of, sk, mk, seen, start, end, rot, cfg,
+                        moved)  # fmt: skip
     for n in range(pair_obs.shape[0]):
         i, k = pair_obs[n], pair_mk[n]
         s = mk_seg[k]
         z = obs[i]
-        if moved[n]:  # its offset in the bone it moved to
-            for x in range(3):
-                local[x] = mk_off[k, x]
-        else:
-            to_local(z, start[s], rot[body[s]], local)
+        for x in range(3):  # a marker that moved takes its offset in the bone it moved to
+            local[x] = mk_off[k, x] if moved[n] else local_of[n, x]
         rate = offset_rate if mk_state[k] == CONFIRMED else cfg.tentative_rate
         for x in range(3):
             local[x] = mk_off[k, x] + rate * (local[x] - mk_off[k, x])

@@ -40,7 +40,8 @@ def _hock_marker(moves_with_metatarsus, metatarsus_seen=True, frames=300):
         if mk is None:
             mk = new_markers(1)
             mk.off[0], mk.seg[0], mk.state[0] = local, 0, CONFIRMED
-        neighbour_moves(z[None], pair, pair, sk, mk, seen, start, end, rot, cfg, moved)
+        neighbour_moves(z[None], pair, pair, local[None], sk, mk, seen, start, end, rot, cfg,
+                        moved)  # fmt: skip
         if moved[0]:
             assert mk.seg[0] == 1
             return t
