@@ -21,6 +21,16 @@ import hashlib as _hashlib
 import os as _os
 from pathlib import Path as _Path
 
+from numba import njit as _njit
+
+#: Decorator of the kernels that allocate nothing and return no array: compiled like the
+#: others, but without numba's reference counting (its ``_nrt=False`` option). numba
+#: counts every array argument up and down atomically at each call of a compiled function,
+#: also where LLVM inlines the call; in the tree Cholesky's and the marker bookkeeping's
+#: loops those counts were a fifth of tracking time. Such a kernel cannot allocate: an
+#: ``np.empty`` in it, or a call of a kernel that returns an array, fails to compile.
+no_refcount = _njit(cache=True, _nrt=False)
+
 
 def drop_stale_cache(here: _Path = _Path(__file__).parent) -> None:
     """Delete numba's cached machine code of this package when any kernel's source changed.

@@ -3,6 +3,7 @@
 import numpy as np
 from numba import njit
 
+from tracker.kernels import no_refcount
 from tracker.kernels.geometry import best_marked_surface, closest_on_bone
 from tracker.kernels.kinematics import apply_increment, forward_kinematics, joint_centres
 from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
@@ -104,7 +105,7 @@ def rigid_normal_equations(obs, root, start, end, sk, scale, h, g):
     return cost
 
 
-@njit(cache=True)
+@no_refcount
 def _solve_small(h, g, out):
     """Solve the small symmetric positive definite h x = g (lower triangle read) by a
     dense Cholesky; h is overwritten."""

@@ -4,6 +4,7 @@ frame after frame until the recording ends or the tracker must start again."""
 import numpy as np
 from numba import njit
 
+from tracker.kernels import no_refcount
 from tracker.kernels.assign import gated_pairs
 from tracker.kernels.clock import lap, ticks
 from tracker.kernels.geometry import best_marked_surface, bone_distances, cylinder_error
@@ -60,7 +61,7 @@ def predict_frame(motion, sk, mk, obs, buf):
     return d2, in_use
 
 
-@njit(cache=True)
+@no_refcount
 def cover_segments(dist_row, own, widths, tolerance, t, covered_at):
     """A labeled observation of a marker on segment ``own``, at distances ``dist_row`` from
     the bones, covers at frame t that segment and every segment whose cylinder surface it

@@ -3,8 +3,10 @@
 import numpy as np
 from numba import njit
 
+from tracker.kernels import no_refcount
 
-@njit(cache=True)
+
+@no_refcount
 def point_segment_distance(p, a, b):
     """Distance of point p to the line segment from a to b (the bone)."""
     abx, aby, abz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
@@ -49,7 +51,7 @@ def segment_segment_distance(p1, q1, p2, q2):
     return np.sqrt(diff @ diff)
 
 
-@njit(cache=True)
+@no_refcount
 def closest_on_bone(z, a, b, q):
     """Closest point q on bone a-b to z; returns the distance."""
     abx, aby, abz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
@@ -75,7 +77,7 @@ def bone_distances(obs, start, end):
     return out
 
 
-@njit(cache=True)
+@no_refcount
 def cylinder_error(dist, widths, cap):
     """CY of one frame (Eq. 7) from the observations' :func:`bone_distances`: sum over
     observations of (d - W)^2 for the nearest bone, each term capped at cap^2 so that a far
@@ -93,7 +95,7 @@ def cylinder_error(dist, widths, cap):
     return total
 
 
-@njit(cache=True)
+@no_refcount
 def nearest_marked_surface(dist_row, widths, limit):
     """From one observation's row of :func:`bone_distances`: the segment whose cylinder
     surface lies nearest, and that distance |d - W|, among the segments that carry markers
@@ -111,7 +113,7 @@ def nearest_marked_surface(dist_row, widths, limit):
     return best_s, best
 
 
-@njit(cache=True)
+@no_refcount
 def best_marked_surface(z, start, end, widths, limit):
     """Segment whose cylinder surface lies closest to z, and that distance |d - W|, among
     the segments that carry markers (``limit`` > 0)."""
@@ -144,7 +146,7 @@ def best_surface(z, start, end, widths):
     return best_marked_surface(z, start, end, widths, np.ones(start.shape[0], dtype=np.int64))
 
 
-@njit(cache=True)
+@no_refcount
 def nearest_side(z, start, end, widths):
     """Segment whose cylinder lies closest to z, the cylinder cut off at the bone's ends:
     past an end, the distance is to the rim. A point just below a knee lies on the
@@ -166,7 +168,7 @@ def nearest_side(z, start, end, widths):
     return best_s
 
 
-@njit(cache=True)
+@no_refcount
 def joint_distance(z, s, c, parent, start):
     """Distance of z to the joint shared by neighbouring segments s and c (one the other's
     parent)."""

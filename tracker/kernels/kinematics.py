@@ -3,6 +3,7 @@
 import numpy as np
 from numba import njit
 
+from tracker.kernels import no_refcount
 from tracker.kernels.quaternion import quat_exp, quat_multiply, quat_to_matrix
 
 
@@ -89,7 +90,7 @@ def joint_centres(root, start, body_seg):
     return out
 
 
-@njit(cache=True)
+@no_refcount
 def marker_positions(start, rot, body, mk_seg, mk_off, out):
     """World position of every marker: its segment's start plus the rotated offset."""
     for k in range(mk_seg.shape[0]):
@@ -102,7 +103,7 @@ def marker_positions(start, rot, body, mk_seg, mk_off, out):
             out[k, i] = start[s, i] + r[i, 0] * o[0] + r[i, 1] * o[1] + r[i, 2] * o[2]
 
 
-@njit(cache=True)
+@no_refcount
 def to_local(z, origin, r, out):
     for i in range(3):
         out[i] = (

@@ -3,6 +3,7 @@
 import numpy as np
 from numba import njit
 
+from tracker.kernels import no_refcount
 from tracker.kernels.geometry import (
     closest_on_bone,
     joint_distance,
@@ -13,23 +14,25 @@ from tracker.kernels.kinematics import marker_positions, to_local
 FREE, TENTATIVE, CONFIRMED = 0, 1, 2
 
 
-@njit(cache=True)
+@no_refcount
 def on_skin(offset, bone, width, pull, out):
     """Move a marker offset a share ``pull`` of the way onto its bone's cylinder (radius =
     muscle width): markers sit on the skin (paper, Section IV), so the skeleton settles
-    inside the cloud rather than wherever the start frame put it."""
+    inside the cloud rather than wherever the start frame put it. ``out`` may be
+    ``offset``."""
     ln = np.sqrt(bone[0] ** 2 + bone[1] ** 2 + bone[2] ** 2)
     along = (offset[0] * bone[0] + offset[1] * bone[1] + offset[2] * bone[2]) / ln
-    rad = np.empty(3)
-    for i in range(3):
-        rad[i] = offset[i] - along * bone[i] / ln
-    r = np.sqrt(rad[0] ** 2 + rad[1] ** 2 + rad[2] ** 2)
+    rx = offset[0] - along * bone[0] / ln  # the radial part
+    ry = offset[1] - along * bone[1] / ln
+    rz = offset[2] - along * bone[2] / ln
+    r = np.sqrt(rx**2 + ry**2 + rz**2)
     f = 1.0 if (pull <= 0.0 or r < 1e-9) else 1.0 - pull + pull * width / r
-    for i in range(3):
-        out[i] = along * bone[i] / ln + rad[i] * f
+    out[0] = along * bone[0] / ln + rx * f
+    out[1] = along * bone[1] / ln + ry * f
+    out[2] = along * bone[2] / ln + rz * f
 
 
-@njit(cache=True)
+@no_refcount
 def _free_slot(mk_state, mk_last, t, recycle_after):
     """A free slot, else the confirmed marker lost longest (beyond ``recycle_after``)."""
     best, best_last = -1, t - recycle_after

@@ -1,10 +1,11 @@
 """Quaternions (w, x, y, z) and the rotation-vector maps of SO(3)."""
 
 import numpy as np
-from numba import njit
+
+from tracker.kernels import no_refcount
 
 
-@njit(cache=True, fastmath=False)
+@no_refcount
 def quat_to_matrix(q, out):
     """Rotation matrix of quaternion ``q`` (normalised on the fly) into ``out`` (3, 3)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -21,7 +22,7 @@ def quat_to_matrix(q, out):
     out[2, 2] = 1.0 - s * (x * x + y * y)
 
 
-@njit(cache=True)
+@no_refcount
 def quat_multiply(a, b, out):
     """Hamilton product a * b into ``out`` (w, x, y, z)."""
     w1, x1, y1, z1 = a[0], a[1], a[2], a[3]
@@ -32,7 +33,7 @@ def quat_multiply(a, b, out):
     out[3] = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2
 
 
-@njit(cache=True)
+@no_refcount
 def quat_exp(u, out):
     """Unit quaternion of rotation vector ``u``."""
     th = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
@@ -46,7 +47,7 @@ def quat_exp(u, out):
         out[i] /= n
 
 
-@njit(cache=True)
+@no_refcount
 def quat_log(q, out):
     """Rotation vector (angle in [0, pi]) of quaternion ``q``."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -60,7 +61,7 @@ def quat_log(q, out):
     out[0], out[1], out[2] = k * x, k * y, k * z
 
 
-@njit(cache=True)
+@no_refcount
 def left_jacobian_inverse(phi, out):
     """J_l^{-1}(phi) of SO(3): log(exp(u) exp(phi)) = phi + J_l^{-1}(phi) u + O(u^2)."""
     th2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]

@@ -4,11 +4,12 @@ l(C_t), and the marker residuals' cost and normal equations."""
 import numpy as np
 from numba import njit
 
+from tracker.kernels import no_refcount
 from tracker.kernels.kinematics import joint_centres
 from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
 
 
-@njit(cache=True)
+@no_refcount
 def _ancestor_offsets(j, anc, chain):
     """Offsets in the unknowns of body j's ancestors, nearest first, then the root
     translation (0); the translation (j = -1) has none. Returns how many."""
@@ -107,7 +108,7 @@ def tree_cholesky_solve(h, g, anc, out):
             out[oj + r] = v / h[oj + r, oj + r]
 
 
-@njit(cache=True)
+@no_refcount
 def _violation(rv, lim, e):
     """Per-axis excess of rotation vector rv over its (3, 2) limits into e; sum of squares."""
     total = 0.0
@@ -237,7 +238,7 @@ def marker_normal_equations(root, start, rot, sk, mk_seg, mk_off, pair_mk, pair_
     return cost
 
 
-@njit(cache=True)
+@no_refcount
 def step_scale(dx, max_shift, max_turn):
     """Shrink a step so no body turns more than ``max_turn`` rad and the root moves at most
     ``max_shift`` m."""
@@ -247,7 +248,7 @@ def step_scale(dx, max_shift, max_turn):
     return 1.0 if worst <= 1.0 else 1.0 / worst
 
 
-@njit(cache=True)
+@no_refcount
 def marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, huber):
     """Robust (Huber) cost of the marker residuals, for accepting or rejecting a step."""
     cost = 0.0
