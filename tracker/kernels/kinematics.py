@@ -4,10 +4,10 @@ import numpy as np
 from numba import njit
 
 from tracker.kernels import no_refcount
-from tracker.kernels.quaternion import quat_exp, quat_multiply, quat_to_matrix
+from tracker.kernels.quaternion import quat_product, quat_to_matrix, rotation_quaternion
 
 
-@njit(cache=True)
+@no_refcount
 def forward_kinematics(root, quats, parent, body, bones, rot, start, end):
     """Joint positions of one configuration.
 
@@ -16,7 +16,6 @@ def forward_kinematics(root, quats, parent, body, bones, rot, start, end):
     bones (n_seg, 3) rest direction times length. Writes rot (n_bodies, 3, 3) world
     rotations, start and end (n_seg, 3) joint positions.
     """
-    local = np.empty((3, 3))
     quat_to_matrix(quats[0], rot[0])
     for s in range(parent.shape[0]):
         b = body[s]
@@ -26,13 +25,14 @@ def forward_kinematics(root, quats, parent, body, bones, rot, start, end):
             start[s, 1] = root[1]
             start[s, 2] = root[2]
         else:
-            quat_to_matrix(quats[b], local)
+            # world = parent's world times local, in place: column j of the product needs
+            # column j of the local rotation only (a segment's body is never its parent's)
+            quat_to_matrix(quats[b], rot[b])
             pr = rot[body[p]]
-            for i in range(3):
-                for j in range(3):
-                    rot[b, i, j] = (
-                        pr[i, 0] * local[0, j] + pr[i, 1] * local[1, j] + pr[i, 2] * local[2, j]
-                    )
+            for j in range(3):
+                l0, l1, l2 = rot[b, 0, j], rot[b, 1, j], rot[b, 2, j]
+                for i in range(3):
+                    rot[b, i, j] = pr[i, 0] * l0 + pr[i, 1] * l1 + pr[i, 2] * l2
             start[s, 0] = end[p, 0]
             start[s, 1] = end[p, 1]
             start[s, 2] = end[p, 2]
@@ -50,14 +50,11 @@ def forward_kinematics_batch(roots, quats, parent, body, bones, rot, start, end)
         forward_kinematics(roots[t], quats[t], parent, body, bones, rot[t], start[t], end[t])
 
 
-@njit(cache=True)
+@no_refcount
 def apply_increment(root, quats, rot, body_parent, dx, scale):
     """Move a configuration by ``scale * dx``: dx[:3] translates the root, dx[3+3b:6+3b]
     rotates body b's subtree about its joint by a world-frame rotation vector. ``rot``
     holds the world rotations the increment was linearised at."""
-    q = np.empty(4)
-    e = np.empty(4)
-    u = np.empty(3)
     for i in range(3):
         root[i] += scale * dx[i]
     for b in range(quats.shape[0]):
@@ -65,16 +62,17 @@ def apply_increment(root, quats, rot, body_parent, dx, scale):
         if w0 == 0.0 and w1 == 0.0 and w2 == 0.0:
             continue
         if b == 0:
-            u[0], u[1], u[2] = w0, w1, w2
+            u0, u1, u2 = w0, w1, w2
         else:  # to the parent's frame: L_b <- exp(W_p^T w) L_b
             p = rot[body_parent[b]]
-            for i in range(3):
-                u[i] = p[0, i] * w0 + p[1, i] * w1 + p[2, i] * w2
-        quat_exp(u, e)
-        quat_multiply(e, quats[b], q)
-        n = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
-        for i in range(4):
-            quats[b, i] = q[i] / n
+            u0 = p[0, 0] * w0 + p[1, 0] * w1 + p[2, 0] * w2
+            u1 = p[0, 1] * w0 + p[1, 1] * w1 + p[2, 1] * w2
+            u2 = p[0, 2] * w0 + p[1, 2] * w1 + p[2, 2] * w2
+        e0, e1, e2, e3 = rotation_quaternion(u0, u1, u2)
+        q = quats[b]
+        q0, q1, q2, q3 = quat_product(e0, e1, e2, e3, q[0], q[1], q[2], q[3])
+        n = np.sqrt(q0**2 + q1**2 + q2**2 + q3**2)
+        q[0], q[1], q[2], q[3] = q0 / n, q1 / n, q2 / n, q3 / n
 
 
 @njit(cache=True)

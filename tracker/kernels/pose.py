@@ -37,11 +37,16 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
     t_root = np.empty(3)
     t_quats = np.empty_like(quats)
     lam = damping
+    # the per-frame solve has no unlabeled points: not calling the cloud term at all saves
+    # its calls' reference counts (the cost is c + 0.0 = c either way)
+    pull = obs.shape[0] > 0
 
     def total(r_, q_):
         forward_kinematics(r_, q_, parent, body, bones, rot, start, end)
         c = marker_cost(start, rot, body, mk_seg, mk_off, pair_mk, pair_z, huber)
         c += limit_cost(q_, rot, body_parent, limits, limit_weight, h, g, False)
+        if not pull:
+            return c
         return c + cloud_normal_equations(
             obs, free, r_, start, end, rot, sk, scale, cloud_weight, h, g, False
         )
@@ -57,9 +62,10 @@ def refit_pose(root, quats, sk, mk, pair_mk, pair_z, obs, free, solve, rot, star
             root, start, rot, sk, mk_seg, mk_off, pair_mk, pair_z, huber, h0, g0
         )
         limit_cost(quats, rot, body_parent, limits, limit_weight, h0, g0, True)
-        cloud_normal_equations(
-            obs, free, root, start, end, rot, sk, scale, cloud_weight, h0, g0, True
-        )
+        if pull:
+            cloud_normal_equations(
+                obs, free, root, start, end, rot, sk, scale, cloud_weight, h0, g0, True
+            )
         accepted = False
         for _attempt in range(solve.attempts):
             h[:, :] = h0

@@ -23,61 +23,87 @@ def quat_to_matrix(q, out):
 
 
 @no_refcount
+def quat_product(w1, x1, y1, z1, w2, x2, y2, z2):
+    """Hamilton product of (w1, x1, y1, z1) and (w2, x2, y2, z2), as a tuple."""
+    return (
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    )
+
+
+@no_refcount
 def quat_multiply(a, b, out):
     """Hamilton product a * b into ``out`` (w, x, y, z)."""
-    w1, x1, y1, z1 = a[0], a[1], a[2], a[3]
-    w2, x2, y2, z2 = b[0], b[1], b[2], b[3]
-    out[0] = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
-    out[1] = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
-    out[2] = w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2
-    out[3] = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2
+    out[0], out[1], out[2], out[3] = quat_product(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
+
+
+@no_refcount
+def rotation_quaternion(u0, u1, u2):
+    """Unit quaternion of rotation vector (u0, u1, u2), as a tuple."""
+    th = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    if th < 1e-12:
+        w, x, y, z = 1.0, 0.5 * u0, 0.5 * u1, 0.5 * u2
+    else:
+        s = np.sin(0.5 * th) / th
+        w, x, y, z = np.cos(0.5 * th), s * u0, s * u1, s * u2
+    n = np.sqrt(w**2 + x**2 + y**2 + z**2)
+    return w / n, x / n, y / n, z / n
 
 
 @no_refcount
 def quat_exp(u, out):
     """Unit quaternion of rotation vector ``u``."""
-    th = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-    if th < 1e-12:
-        out[0], out[1], out[2], out[3] = 1.0, 0.5 * u[0], 0.5 * u[1], 0.5 * u[2]
-    else:
-        s = np.sin(0.5 * th) / th
-        out[0], out[1], out[2], out[3] = np.cos(0.5 * th), s * u[0], s * u[1], s * u[2]
-    n = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2 + out[3] ** 2)
-    for i in range(4):
-        out[i] /= n
+    out[0], out[1], out[2], out[3] = rotation_quaternion(u[0], u[1], u[2])
+
+
+@no_refcount
+def rotation_vector(w, x, y, z):
+    """Rotation vector (angle in [0, pi]) of quaternion (w, x, y, z), as a tuple."""
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = np.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return 2.0 * x, 2.0 * y, 2.0 * z
+    k = 2.0 * np.arctan2(s, w) / s
+    return k * x, k * y, k * z
 
 
 @no_refcount
 def quat_log(q, out):
     """Rotation vector (angle in [0, pi]) of quaternion ``q``."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
-    s = np.sqrt(x * x + y * y + z * z)
-    if s < 1e-12:
-        out[0], out[1], out[2] = 2.0 * x, 2.0 * y, 2.0 * z
-        return
-    k = 2.0 * np.arctan2(s, w) / s
-    out[0], out[1], out[2] = k * x, k * y, k * z
+    out[0], out[1], out[2] = rotation_vector(q[0], q[1], q[2], q[3])
 
 
 @no_refcount
-def left_jacobian_inverse(phi, out):
-    """J_l^{-1}(phi) of SO(3): log(exp(u) exp(phi)) = phi + J_l^{-1}(phi) u + O(u^2)."""
-    th2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
+def left_jacobian_inverse_rows(px, py, pz):
+    """J_l^{-1}(phi) of SO(3) for phi = (px, py, pz), as a tuple of its nine entries, row
+    by row: log(exp(u) exp(phi)) = phi + J_l^{-1}(phi) u + O(u^2)."""
+    th2 = px * px + py * py + pz * pz
     th = np.sqrt(th2)
     if th < 1e-4:
         c = 1.0 / 12.0 + th2 / 720.0
     else:
         c = (1.0 - 0.5 * th / np.tan(0.5 * th)) / th2
-    px, py, pz = phi[0], phi[1], phi[2]
     # I - 0.5 [phi]x + c [phi]x^2, with [phi]x^2 = phi phi^T - th2 I
-    out[0, 0] = 1.0 + c * (px * px - th2)
-    out[1, 1] = 1.0 + c * (py * py - th2)
-    out[2, 2] = 1.0 + c * (pz * pz - th2)
-    out[0, 1] = 0.5 * pz + c * px * py
-    out[1, 0] = -0.5 * pz + c * px * py
-    out[0, 2] = -0.5 * py + c * px * pz
-    out[2, 0] = 0.5 * py + c * px * pz
-    out[1, 2] = 0.5 * px + c * py * pz
-    out[2, 1] = -0.5 * px + c * py * pz
+    return (
+        1.0 + c * (px * px - th2),
+        0.5 * pz + c * px * py,
+        -0.5 * py + c * px * pz,
+        -0.5 * pz + c * px * py,
+        1.0 + c * (py * py - th2),
+        0.5 * px + c * py * pz,
+        0.5 * py + c * px * pz,
+        -0.5 * px + c * py * pz,
+        1.0 + c * (pz * pz - th2),
+    )
+
+
+@no_refcount
+def left_jacobian_inverse(phi, out):
+    """J_l^{-1}(phi) of SO(3) into ``out`` (3, 3) (see :func:`left_jacobian_inverse_rows`)."""
+    j = left_jacobian_inverse_rows(phi[0], phi[1], phi[2])
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = j[3 * r + c]

@@ -6,26 +6,31 @@ from numba import njit
 
 from tracker.kernels import no_refcount
 from tracker.kernels.kinematics import joint_centres
-from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
+from tracker.kernels.quaternion import left_jacobian_inverse_rows, rotation_vector
 
 
 @no_refcount
-def _ancestor_offsets(j, anc, chain):
-    """Offsets in the unknowns of body j's ancestors, nearest first, then the root
-    translation (0); the translation (j = -1) has none. Returns how many."""
+def _chain_length(j, anc):
+    """How many unknown blocks body j's row couples with: its ancestors and the root
+    translation; none for the translation (j = -1)."""
     if j < 0:
         return 0
     m = 0
     for q in range(1, anc.shape[1]):
         if anc[j, q] < 0:
             break
-        chain[m] = 3 + 3 * anc[j, q]
         m += 1
-    chain[m] = 0
     return m + 1
 
 
-@njit(cache=True)
+@no_refcount
+def _chain_offset(j, q, m, anc):
+    """Offset in the unknowns of the q-th of body j's ``m`` chain blocks: its ancestors
+    nearest first, then the root translation (0)."""
+    return 0 if q == m - 1 else 3 + 3 * anc[j, q + 1]
+
+
+@no_refcount
 def tree_cholesky_solve(h, g, anc, out):
     """Solve h x = g where h has the tree's sparsity: block (a, b) is non-zero only when
     body a is an ancestor of body b or the reverse; the root translation (first three
@@ -33,14 +38,15 @@ def tree_cholesky_solve(h, g, anc, out):
     cost is sum over bodies of depth^2 3x3 blocks instead of a dense (3 + 3 n)^3 / 6.
     Reads only the blocks with an ancestor (or the translation) as row and a descendant as
     column, and the lower triangle of each diagonal block (bodies are numbered parents
-    first, so these are the upper off-diagonal blocks); overwrites them with the factor."""
+    first, so these are the upper off-diagonal blocks); overwrites them with the factor.
+    ``out`` holds the forward substitution's y until the back substitution overwrites each
+    node's share with x (``out`` may be ``g``)."""
     nb = anc.shape[0]
-    depth = anc.shape[1]
     # node j: body j at 3 + 3 j, or the root translation (j = -1) at 0; the ancestors of body j are
-    # anc[j, 1:] followed by the translation (see _ancestor_offsets).
-    chain = np.empty(depth + 1, dtype=np.int64)
-    y = np.empty(g.shape[0])
-    y[:] = g
+    # anc[j, 1:] followed by the translation (see _chain_offset).
+    y = out
+    for i in range(g.shape[0]):
+        y[i] = g[i]
     for step in range(nb + 1):
         j = nb - 1 - step  # bodies from the deepest index down, the translation (-1) last
         oj = 0 if j < 0 else 3 + 3 * j
@@ -56,10 +62,10 @@ def tree_cholesky_solve(h, g, anc, out):
                 for k in range(c):
                     v -= h[oj + r, oj + k] * h[oj + c, oj + k]
                 h[oj + r, oj + c] = v / sdiag
-        m = _ancestor_offsets(j, anc, chain)
+        m = _chain_length(j, anc)
         # L_aj = H_aj L_jj^-T  (rows of the ancestor block, solved against L_jj)
         for q in range(m):
-            oa = chain[q]
+            oa = _chain_offset(j, q, m, anc)
             for r in range(3):
                 for c in range(3):
                     v = h[oa + r, oj + c]
@@ -68,9 +74,9 @@ def tree_cholesky_solve(h, g, anc, out):
                     h[oa + r, oj + c] = v / h[oj + c, oj + c]
         # H_ba -= L_bj L_aj^T for ancestor pairs, a eliminated before b (stored at rows b)
         for q in range(m):
-            oa = chain[q]
+            oa = _chain_offset(j, q, m, anc)
             for p in range(q, m):
-                ob = chain[p]
+                ob = _chain_offset(j, p, m, anc)
                 for r in range(3):
                     for c in range(3):
                         if oa == ob and c > r:
@@ -86,18 +92,18 @@ def tree_cholesky_solve(h, g, anc, out):
                 v -= h[oj + r, oj + k] * y[oj + k]
             y[oj + r] = v / h[oj + r, oj + r]
         for q in range(m):
-            oa = chain[q]
+            oa = _chain_offset(j, q, m, anc)
             for r in range(3):
                 for k in range(3):
                     y[oa + r] -= h[oa + r, oj + k] * y[oj + k]
     # back substitution, root first: x_j = L_jj^-T (y_j - sum_a L_aj^T x_a)
     for jj in range(-1, nb):
         oj = 0 if jj < 0 else 3 + 3 * jj
-        m = _ancestor_offsets(jj, anc, chain)
+        m = _chain_length(jj, anc)
         for r in range(3):
             v = y[oj + r]
             for q in range(m):
-                oa = chain[q]
+                oa = _chain_offset(jj, q, m, anc)
                 for k in range(3):
                     v -= h[oa + k, oj + r] * out[oa + k]
             y[oj + r] = v
@@ -109,60 +115,63 @@ def tree_cholesky_solve(h, g, anc, out):
 
 
 @no_refcount
-def _violation(rv, lim, e):
-    """Per-axis excess of rotation vector rv over its (3, 2) limits into e; sum of squares."""
-    total = 0.0
-    for i in range(3):
-        e[i] = 0.0
-        if rv[i] > lim[i, 1]:
-            e[i] = rv[i] - lim[i, 1]
-        elif rv[i] < lim[i, 0]:
-            e[i] = rv[i] - lim[i, 0]
-        total += e[i] * e[i]
-    return total
+def _excess(r, lim):
+    """How far r lies outside the range lim = (low, high); 0 inside."""
+    if r > lim[1]:
+        return r - lim[1]
+    if r < lim[0]:
+        return r - lim[0]
+    return 0.0
 
 
-@njit(cache=True)
+@no_refcount
+def _violation(r0, r1, r2, lim):
+    """Per-axis excess of rotation vector (r0, r1, r2) over its (3, 2) limits, and its sum
+    of squares, as (sum, e0, e1, e2)."""
+    e0, e1, e2 = _excess(r0, lim[0]), _excess(r1, lim[1]), _excess(r2, lim[2])
+    return 0.0 + e0 * e0 + e1 * e1 + e2 * e2, e0, e1, e2
+
+
+@no_refcount
 def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
     """Quadratic joint-limit cost l(C_t) (rotation vector outside its range), and its
     Gauss-Newton terms added into h and g when ``accumulate``."""
-    rv = np.empty(3)
-    alt = np.empty(3)
-    jl = np.empty((3, 3))
-    a = np.empty((3, 3))
-    e = np.empty(3)
     cost = 0.0
     for b in range(1, quats.shape[0]):
-        quat_log(quats[b], rv)
-        viol = _violation(rv, limits[b], e)
-        th = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
+        q, lim = quats[b], limits[b]
+        r0, r1, r2 = rotation_vector(q[0], q[1], q[2], q[3])
+        viol, e0, e1, e2 = _violation(r0, r1, r2, lim)
+        th = np.sqrt(r0**2 + r1**2 + r2**2)
         if viol > 0.0 and th > 0.5 * np.pi:
             # near half a turn the same rotation is also (th - 2 pi) about the same axis:
             # measure the limits on whichever branch lies nearer the allowed box
             k = 1.0 - 2.0 * np.pi / th
-            for i in range(3):
-                alt[i] = k * rv[i]
-            if _violation(alt, limits[b], a[0]) < viol:
-                rv[:] = alt
-                viol = _violation(rv, limits[b], e)
+            a0, a1, a2 = k * r0, k * r1, k * r2
+            if _violation(a0, a1, a2, lim)[0] < viol:
+                r0, r1, r2 = a0, a1, a2
+                viol, e0, e1, e2 = _violation(r0, r1, r2, lim)
         if viol == 0.0:
             continue
         cost += weight * viol
         if not accumulate:
             continue
-        left_jacobian_inverse(rv, jl)
+        jl = left_jacobian_inverse_rows(r0, r1, r2)
         p = rot[body_parent[b]]
-        for i in range(3):  # a = J_l^{-1} W_p^T
-            for j in range(3):
-                a[i, j] = jl[i, 0] * p[j, 0] + jl[i, 1] * p[j, 1] + jl[i, 2] * p[j, 2]
         o = 3 + 3 * b
-        for i in range(3):
-            if e[i] == 0.0:
+        for i in range(3):  # row i of a = J_l^{-1} W_p^T, weighted by the excess e_i
+            ei = e0 if i == 0 else (e1 if i == 1 else e2)
+            if ei == 0.0:
                 continue
+            j0, j1, j2 = jl[3 * i], jl[3 * i + 1], jl[3 * i + 2]
+            a = (
+                j0 * p[0, 0] + j1 * p[0, 1] + j2 * p[0, 2],
+                j0 * p[1, 0] + j1 * p[1, 1] + j2 * p[1, 2],
+                j0 * p[2, 0] + j1 * p[2, 1] + j2 * p[2, 2],
+            )
             for j in range(3):
-                g[o + j] += weight * a[i, j] * e[i]
+                g[o + j] += weight * a[j] * ei
                 for k in range(3):
-                    h[o + j, o + k] += weight * a[i, j] * a[i, k]
+                    h[o + j, o + k] += weight * a[j] * a[k]
     return cost
 
 
