@@ -62,56 +62,55 @@ def tree_cholesky_solve(h, g, anc, out):
                 for k in range(c):
                     v -= h[oj + r, oj + k] * h[oj + c, oj + k]
                 h[oj + r, oj + c] = v / sdiag
+        # the factor's diagonal block, and the forward substitution for this node:
+        # y_j = L_jj^-1 y_j (then y_a -= L_aj y_j below, as each L_aj is made)
+        l00, l10, l11 = h[oj, oj], h[oj + 1, oj], h[oj + 1, oj + 1]
+        l20, l21, l22 = h[oj + 2, oj], h[oj + 2, oj + 1], h[oj + 2, oj + 2]
+        y0 = y[oj] / l00
+        y1 = (y[oj + 1] - l10 * y0) / l11
+        y2 = (y[oj + 2] - l20 * y0 - l21 * y1) / l22
+        y[oj], y[oj + 1], y[oj + 2] = y0, y1, y2
         m = _chain_length(j, anc)
-        # L_aj = H_aj L_jj^-T  (rows of the ancestor block, solved against L_jj)
+        # L_aj = H_aj L_jj^-T (rows of the ancestor block, solved against L_jj)
         for q in range(m):
             oa = _chain_offset(j, q, m, anc)
             for r in range(3):
-                for c in range(3):
-                    v = h[oa + r, oj + c]
-                    for k in range(c):
-                        v -= h[oa + r, oj + k] * h[oj + c, oj + k]
-                    h[oa + r, oj + c] = v / h[oj + c, oj + c]
-        # H_ba -= L_bj L_aj^T for ancestor pairs, a eliminated before b (stored at rows b)
+                x0 = h[oa + r, oj] / l00
+                x1 = (h[oa + r, oj + 1] - x0 * l10) / l11
+                x2 = (h[oa + r, oj + 2] - x0 * l20 - x1 * l21) / l22
+                h[oa + r, oj], h[oa + r, oj + 1], h[oa + r, oj + 2] = x0, x1, x2
+                y[oa + r] = y[oa + r] - x0 * y0 - x1 * y1 - x2 * y2
+        # H_ba -= L_bj L_aj^T for ancestor pairs, a eliminated before b (stored at rows b).
+        # The L blocks (column block j) stay fixed meanwhile, so they are read once into
+        # scalars; each entry still sums its three products in the same order.
         for q in range(m):
             oa = _chain_offset(j, q, m, anc)
+            a00, a01, a02 = h[oa, oj], h[oa, oj + 1], h[oa, oj + 2]
+            a10, a11, a12 = h[oa + 1, oj], h[oa + 1, oj + 1], h[oa + 1, oj + 2]
+            a20, a21, a22 = h[oa + 2, oj], h[oa + 2, oj + 1], h[oa + 2, oj + 2]
             for p in range(q, m):
                 ob = _chain_offset(j, p, m, anc)
                 for r in range(3):
-                    for c in range(3):
-                        if oa == ob and c > r:
-                            continue
-                        v = 0.0
-                        for k in range(3):
-                            v += h[ob + r, oj + k] * h[oa + c, oj + k]
-                        h[ob + r, oa + c] -= v
-        # forward substitution for this node: y_j = L_jj^-1 y_j; y_a -= L_aj y_j
-        for r in range(3):
-            v = y[oj + r]
-            for k in range(r):
-                v -= h[oj + r, oj + k] * y[oj + k]
-            y[oj + r] = v / h[oj + r, oj + r]
-        for q in range(m):
-            oa = _chain_offset(j, q, m, anc)
-            for r in range(3):
-                for k in range(3):
-                    y[oa + r] -= h[oa + r, oj + k] * y[oj + k]
+                    b0, b1, b2 = h[ob + r, oj], h[ob + r, oj + 1], h[ob + r, oj + 2]
+                    h[ob + r, oa] -= 0.0 + b0 * a00 + b1 * a01 + b2 * a02
+                    if oa != ob or r >= 1:
+                        h[ob + r, oa + 1] -= 0.0 + b0 * a10 + b1 * a11 + b2 * a12
+                    if oa != ob or r == 2:
+                        h[ob + r, oa + 2] -= 0.0 + b0 * a20 + b1 * a21 + b2 * a22
     # back substitution, root first: x_j = L_jj^-T (y_j - sum_a L_aj^T x_a)
     for jj in range(-1, nb):
         oj = 0 if jj < 0 else 3 + 3 * jj
         m = _chain_length(jj, anc)
-        for r in range(3):
-            v = y[oj + r]
-            for q in range(m):
-                oa = _chain_offset(jj, q, m, anc)
-                for k in range(3):
-                    v -= h[oa + k, oj + r] * out[oa + k]
-            y[oj + r] = v
-        for r in range(2, -1, -1):
-            v = y[oj + r]
-            for k in range(r + 1, 3):
-                v -= h[oj + k, oj + r] * out[oj + k]
-            out[oj + r] = v / h[oj + r, oj + r]
+        v0, v1, v2 = y[oj], y[oj + 1], y[oj + 2]
+        for q in range(m):
+            oa = _chain_offset(jj, q, m, anc)
+            x0, x1, x2 = out[oa], out[oa + 1], out[oa + 2]
+            v0 = v0 - h[oa, oj] * x0 - h[oa + 1, oj] * x1 - h[oa + 2, oj] * x2
+            v1 = v1 - h[oa, oj + 1] * x0 - h[oa + 1, oj + 1] * x1 - h[oa + 2, oj + 1] * x2
+            v2 = v2 - h[oa, oj + 2] * x0 - h[oa + 1, oj + 2] * x1 - h[oa + 2, oj + 2] * x2
+        out[oj + 2] = v2 / h[oj + 2, oj + 2]
+        out[oj + 1] = (v1 - h[oj + 2, oj + 1] * out[oj + 2]) / h[oj + 1, oj + 1]
+        out[oj] = (v0 - h[oj + 1, oj] * out[oj + 1] - h[oj + 2, oj] * out[oj + 2]) / h[oj, oj]
 
 
 @no_refcount
@@ -133,12 +132,37 @@ def _violation(r0, r1, r2, lim):
 
 
 @no_refcount
+def _surely_within(q, lim):
+    """Whether quaternion q's rotation vector certainly lies inside its (3, 2) limits, told
+    without the arctangent that computing it takes (the slowest step of l(C_t)). With w >= 0,
+    component i of the vector is 2 atan2(s, w) x_i / s (s = |(x, y, z)|), and atan(t) <= t
+    puts it between 0 and 2 x_i / w. A bound widened far beyond rounding that lies inside
+    the limits means no excess; anything else is left to the exact test."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    if w < 0.5:  # beyond about 120 degrees the bound is loose: not worth it
+        return False
+    widen = 2.0 * (1.0 + 1e-9) / w
+    for i, v in ((0, x), (1, y), (2, z)):
+        far = widen * v
+        if v >= 0.0:
+            if lim[i, 0] > 0.0 or far >= lim[i, 1]:
+                return False
+        elif lim[i, 1] < 0.0 or far <= lim[i, 0]:
+            return False
+    return True
+
+
+@no_refcount
 def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
     """Quadratic joint-limit cost l(C_t) (rotation vector outside its range), and its
     Gauss-Newton terms added into h and g when ``accumulate``."""
     cost = 0.0
     for b in range(1, quats.shape[0]):
         q, lim = quats[b], limits[b]
+        if _surely_within(q, lim):
+            continue
         r0, r1, r2 = rotation_vector(q[0], q[1], q[2], q[3])
         viol, e0, e1, e2 = _violation(r0, r1, r2, lim)
         th = np.sqrt(r0**2 + r1**2 + r2**2)
