@@ -84,3 +84,26 @@ def test_tree_cholesky_solves_like_a_dense_solver():
     out = np.empty(arr.dof)
     tree_cholesky_solve(h.copy(), g.copy(), arr.anc, out)
     np.testing.assert_allclose(out, expect, rtol=1e-8, atol=1e-10)
+
+
+def test_the_quick_limit_test_only_passes_rotations_that_lie_within_their_limits():
+    """limit_cost skips the arctangent for a body the bound puts inside its limits: on
+    random rotations and limits, every such body's exact rotation vector is inside, and
+    the bound is not so loose that it never applies."""
+    from scipy.spatial.transform import Rotation
+
+    from tracker.kernels.solve import _surely_within
+
+    rng = np.random.default_rng(3)
+    quick = 0
+    for _ in range(4000):
+        rv = rng.normal(0, 0.6, 3)
+        q = Rotation.from_rotvec(rv).as_quat(scalar_first=True) * rng.uniform(0.5, 2.0)
+        width = np.abs(rng.normal(0, 0.8, (3, 2)))
+        lim = np.stack([-width[:, 0], width[:, 1]], axis=1)  # joint limits hold 0 (rest)
+        if _surely_within(q, lim):
+            quick += 1
+            exact = np.empty(3)
+            quat_log(q, exact)
+            assert np.all(exact >= lim[:, 0]) and np.all(exact <= lim[:, 1])
+    assert quick > 500
