@@ -258,11 +258,14 @@ def marker_normal_equations(root, start, rot, sk, mk_seg, mk_off, pair_mk, pair_
             for j in range(i + 1):  # the blocks tree_cholesky_solve reads (see there)
                 oj = 3 + 3 * anc[b, j]
                 # J_a^T J_b = (v_a . v_b) I - v_b v_a^T
-                dot = vx * v[j, 0] + vy * v[j, 1] + vz * v[j, 2]
-                for x in range(3):
-                    for y in range(3):
-                        h[oi + x, oj + y] -= w * v[j, x] * v[i, y]
-                    h[oi + x, oj + x] += w * dot
+                jx, jy, jz = v[j, 0], v[j, 1], v[j, 2]
+                wd = w * (vx * jx + vy * jy + vz * jz)
+                for x, jv in ((0, jx), (1, jy), (2, jz)):
+                    wj = w * jv
+                    h[oi + x, oj] -= wj * vx
+                    h[oi + x, oj + 1] -= wj * vy
+                    h[oi + x, oj + 2] -= wj * vz
+                    h[oi + x, oj + x] += wd
     # mirror the translation-rotation blocks (the rotation blocks of a body and its
     # ancestors are filled with the ancestor as row, the descendant as column, only)
     for i in range(3):
