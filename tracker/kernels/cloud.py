@@ -6,7 +6,7 @@ from numba import njit
 from tracker.kernels import no_refcount
 from tracker.kernels.geometry import best_marked_surface, closest_on_bone
 from tracker.kernels.kinematics import apply_increment, forward_kinematics, joint_centres
-from tracker.kernels.quaternion import left_jacobian_inverse, quat_log
+from tracker.kernels.quaternion import left_jacobian_inverse_rows, rotation_vector
 from tracker.kernels.solve import limit_cost, tree_cholesky_solve
 
 
@@ -178,8 +178,6 @@ def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
     h = np.empty((n, n))
     g = np.empty(n)
     dx = np.empty(n)
-    rv = np.empty(3)
-    jl = np.empty((3, 3))
     use = np.ones(obs.shape[0], dtype=np.bool_)
     cost = 0.0
     for it in range(n_iter + 1):
@@ -194,17 +192,22 @@ def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
             break
         limit_cost(quats, rot, body_parent, limits, limit_weight, h, g, True)
         for b in range(1, quats.shape[0]):  # weak prior: joints near rest
-            quat_log(quats[b], rv)
-            left_jacobian_inverse(rv, jl)
+            q = quats[b]
+            r0, r1, r2 = rotation_vector(q[0], q[1], q[2], q[3])
+            jl = left_jacobian_inverse_rows(r0, r1, r2)
             p = rot[body_parent[b]]
             o = 3 + 3 * b
-            for i in range(3):
+            for i, ri in ((0, r0), (1, r1), (2, r2)):  # row i of a = J_l^{-1} W_p^T
+                j0, j1, j2 = jl[3 * i], jl[3 * i + 1], jl[3 * i + 2]
+                a = (
+                    j0 * p[0, 0] + j1 * p[0, 1] + j2 * p[0, 2],
+                    j0 * p[1, 0] + j1 * p[1, 1] + j2 * p[1, 2],
+                    j0 * p[2, 0] + j1 * p[2, 1] + j2 * p[2, 2],
+                )
                 for j in range(3):
-                    aij = jl[i, 0] * p[j, 0] + jl[i, 1] * p[j, 1] + jl[i, 2] * p[j, 2]
-                    g[o + j] += prior_weight * aij * rv[i]
+                    g[o + j] += prior_weight * a[j] * ri
                     for k in range(3):
-                        aik = jl[i, 0] * p[k, 0] + jl[i, 1] * p[k, 1] + jl[i, 2] * p[k, 2]
-                        h[o + j, o + k] += prior_weight * aij * aik
+                        h[o + j, o + k] += prior_weight * a[j] * a[k]
         for i in range(n):
             h[i, i] += damping
             g[i] = -g[i]
