@@ -23,8 +23,9 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# two pytest-xdist workers, one per core (tests/README.md, "Running")
 test: lint
-	$(BIN)/pytest
+	$(BIN)/pytest -n 2
 	$(MAKE) smoke
 
 # The whole pipeline on the tiny body: every built-in optimizer, two seeds (a few minutes).

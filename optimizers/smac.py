@@ -105,7 +105,10 @@ class SMAC(Optimizer):
 
     def _tell(self, trial, loss, info):
         value = TrialValue(cost=loss, status=StatusType.SUCCESS)
-        self._smac.tell(self._infos.pop(trial.id), value)
+        # save=False: SMAC would rewrite its whole run history to the scratch folder on
+        # every tell (a cost growing with the run: a tenth of SMAC's time by the 450th
+        # evaluation, profiled); nothing reads those files. Its suggestions are the same.
+        self._smac.tell(self._infos.pop(trial.id), value, save=False)
 
     def incumbent(self):
         inc = self._smac.intensifier.get_incumbent()

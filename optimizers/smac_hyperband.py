@@ -60,7 +60,7 @@ class Hyperband(MultiFidelityOptimizer):
 
     def _tell(self, trial, loss, info):
         value = TrialValue(cost=loss, status=StatusType.SUCCESS)
-        self._smac.tell(self._infos.pop(trial.id), value)
+        self._smac.tell(self._infos.pop(trial.id), value, save=False)  # as SMAC's
 
 
 @register("smac-mf")

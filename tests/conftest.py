@@ -6,8 +6,11 @@ while the tests that never track run first."""
 
 import multiprocessing
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
+import time
 from concurrent.futures import ProcessPoolExecutor
 from functools import cache
 from pathlib import Path
@@ -75,15 +78,22 @@ def human_recordings():
 
 
 ONE_THREAD = {v: "1" for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+# what every xdist worker starts with (`make test` runs `pytest -n 2`): one BLAS thread each,
+# as two workers share two cores, and one hash seed, so that SMAC's traces repeat
+XDIST_WORKER_ENV = {**ONE_THREAD, "PYTHONHASHSEED": "0"}
 
 
 def map_on_both_cores(fn, items, env: dict[str, str] | None = None) -> list:
-    """``[fn(x) for x in items]`` in two spawned worker processes, in items' order: the
-    slowest checks use both cores of the 2-core machine, so the suite stays within its
-    10 minutes. ``env`` is set for the workers only (SMAC's trace depends on
-    PYTHONHASHSEED, read when an interpreter starts). Each worker keeps to one BLAS
-    thread, so two workers do not fight over the two cores."""
+    """``[fn(x) for x in items]``, with both cores of the 2-core machine on it, in items'
+    order, for the slowest checks. Under pytest-xdist the other worker keeps the second
+    core busy, so a worker whose environment already is ``env`` maps in its own process
+    (spawning two fresh interpreters costs about 3 s of CPU each, for imports and the
+    kernels' cache). Otherwise two spawned worker processes map it, with ``env`` set for
+    them only (SMAC's trace depends on PYTHONHASHSEED, read when an interpreter starts),
+    each keeping to one BLAS thread so that they do not fight over the two cores."""
     env = {**ONE_THREAD, **(env or {})}
+    if os.environ.get("PYTEST_XDIST_WORKER") and env.items() <= os.environ.items():
+        return [fn(x) for x in items]
     saved = {k: os.environ.get(k) for k in env}
     os.environ.update(env)
     try:
@@ -99,18 +109,58 @@ def map_on_both_cores(fn, items, env: dict[str, str] | None = None) -> list:
 
 
 # On a fresh clone numba compiles the tracker's kernels once (about 100 s on one core here)
-# into their cache; every later process loads them in a second or two. So a background
+# into their cache; every later process loads them in a second or two. So one background
 # process compiles them at the start of the session while the modules below, which never
-# track, run first; every other test waits for it (it is done by then).
+# track, run first; every other test waits until it has written its status file (by then
+# it is done). Under pytest-xdist the controller starts it before the workers exist (they
+# inherit the status file's path), so the workers do not compile the same kernels twice.
 NEVER_TRACK = ("tests/integration/test_optimization.py", "tests/unit/optimizers/")
+WARM_UP_STATUS = "BONEBENCH_TEST_WARM_UP"  # environment variable: the status file's path
 _WARM_UP = (
-    "from tracker.synthetic.simulate import simulate_recording\n"
-    "from tracker.tracking.track import track\n"
-    "rec = simulate_recording('tiny', 0, 'small', 0)\n"
-    "track(rec, rec.truth.skeleton())\n"
-    "track(rec, rec.truth.skeleton(), oracle=True)\n"
+    "import sys, traceback\n"
+    "try:\n"
+    "    from tracker.synthetic.simulate import simulate_recording\n"
+    "    from tracker.tracking.track import track\n"
+    "    rec = simulate_recording('tiny', 0, 'small', 0)\n"
+    "    track(rec, rec.truth.skeleton())\n"
+    "    track(rec, rec.truth.skeleton(), oracle=True)\n"
+    "    status = 'ok'\n"
+    "except BaseException:\n"
+    "    status = traceback.format_exc()\n"
+    "open(sys.argv[1] + '.part', 'w').write(status)\n"
+    "import os; os.replace(sys.argv[1] + '.part', sys.argv[1])\n"
 )
+WARM_UP_TIMEOUT = 1800.0  # s: far beyond the compile's 100 s on one core
 _compiling: list[subprocess.Popen] = []
+_compiled: list[bool] = []  # [True] once this process has seen the status "ok"
+
+
+def _is_xdist_worker(config) -> bool:
+    return hasattr(config, "workerinput")
+
+
+def _start_warm_up() -> None:
+    """Compile the kernels in a background process; its status file is named by the
+    environment variable :data:`WARM_UP_STATUS` (inherited by xdist's workers)."""
+    status = Path(tempfile.mkdtemp(prefix="bonebench-warm-up-")) / "status"
+    os.environ[WARM_UP_STATUS] = str(status)
+    _compiling.append(subprocess.Popen([sys.executable, "-c", _WARM_UP, str(status)], cwd=ROOT))
+
+
+def pytest_configure(config):
+    if _is_xdist_worker(config):
+        return
+    if getattr(config.option, "numprocesses", None):  # the controller of an xdist session
+        os.environ.update(XDIST_WORKER_ENV)
+        _start_warm_up()
+
+
+def pytest_unconfigure(config):
+    for process in _compiling:  # not needed after all (only tests that never track ran)
+        process.kill()
+        process.wait()
+    if not _is_xdist_worker(config) and WARM_UP_STATUS in os.environ:
+        shutil.rmtree(Path(os.environ.pop(WARM_UP_STATUS)).parent, ignore_errors=True)
 
 
 def _never_tracks(item) -> bool:
@@ -120,13 +170,26 @@ def _never_tracks(item) -> bool:
 
 def pytest_collection_modifyitems(session, config, items):
     items.sort(key=lambda item: not _never_tracks(item))  # stable: otherwise in order
-    if not all(_never_tracks(item) for item in items):
-        _compiling.append(subprocess.Popen([sys.executable, "-c", _WARM_UP], cwd=ROOT))
+    if WARM_UP_STATUS not in os.environ and not all(_never_tracks(item) for item in items):
+        _start_warm_up()  # a session without xdist
+
+
+def _wait_for_warm_up() -> None:
+    if _compiled:
+        return
+    status, waited = Path(os.environ[WARM_UP_STATUS]), 0.0
+    while not status.exists():
+        if waited > WARM_UP_TIMEOUT:
+            pytest.fail(f"the kernels' background compile wrote no {status} in {waited:.0f} s")
+        time.sleep(0.2)
+        waited += 0.2
+    text = status.read_text()
+    if text != "ok":
+        pytest.fail(f"compiling the tracker's kernels in the background failed:\n{text}")
+    _compiled.append(True)
 
 
 @pytest.fixture(autouse=True)
 def _kernels_compiled(request):
-    if _compiling and not _never_tracks(request.node):
-        if _compiling[0].wait() != 0:
-            pytest.fail("compiling the tracker's kernels in the background failed")
-        _compiling.clear()
+    if WARM_UP_STATUS in os.environ and not _never_tracks(request.node):
+        _wait_for_warm_up()

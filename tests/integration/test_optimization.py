@@ -27,9 +27,10 @@ def _best_of(bench, budget, name_seed):
 
 
 def _bests(names, bench, budget):
-    """Best loss per optimizer and seed, ``{name: [best per seed]}``. The runs go to two
-    worker processes with PYTHONHASHSEED=0, as the study runner runs them: SMAC's trace
-    depends on the interpreter's hash seed."""
+    """Best loss per optimizer and seed, ``{name: [best per seed]}``, run with
+    PYTHONHASHSEED=0, as the study runner runs them (SMAC's trace depends on the
+    interpreter's hash seed): by an xdist worker, which starts with it, or by two worker
+    processes."""
     jobs = [(n, s) for n in names for s in SEEDS]
     out = map_on_both_cores(partial(_best_of, bench, budget), jobs, {"PYTHONHASHSEED": "0"})
     return {n: [b for (m, _), b in zip(jobs, out, strict=True) if m == n] for n in names}
