@@ -7,7 +7,12 @@ from tracker.kernels import no_refcount
 from tracker.kernels.geometry import best_marked_surface, closest_on_bone
 from tracker.kernels.kinematics import apply_increment, forward_kinematics, joint_centres
 from tracker.kernels.quaternion import left_jacobian_inverse_rows, rotation_vector
-from tracker.kernels.solve import limit_cost, tree_cholesky_solve
+from tracker.kernels.solve import (
+    add_joint_row_terms,
+    joint_row,
+    limit_cost,
+    tree_cholesky_solve,
+)
 
 
 @njit(cache=True)
@@ -196,18 +201,8 @@ def fit_cloud(root, quats, sk, obs, fit, rot, start, end):
             r0, r1, r2 = rotation_vector(q[0], q[1], q[2], q[3])
             jl = left_jacobian_inverse_rows(r0, r1, r2)
             p = rot[body_parent[b]]
-            o = 3 + 3 * b
-            for i, ri in ((0, r0), (1, r1), (2, r2)):  # row i of a = J_l^{-1} W_p^T
-                j0, j1, j2 = jl[3 * i], jl[3 * i + 1], jl[3 * i + 2]
-                a = (
-                    j0 * p[0, 0] + j1 * p[0, 1] + j2 * p[0, 2],
-                    j0 * p[1, 0] + j1 * p[1, 1] + j2 * p[1, 2],
-                    j0 * p[2, 0] + j1 * p[2, 1] + j2 * p[2, 2],
-                )
-                for j in range(3):
-                    g[o + j] += prior_weight * a[j] * ri
-                    for k in range(3):
-                        h[o + j, o + k] += prior_weight * a[j] * a[k]
+            for i, ri in ((0, r0), (1, r1), (2, r2)):
+                add_joint_row_terms(joint_row(jl, i, p), ri, prior_weight, 3 + 3 * b, h, g)
         for i in range(n):
             h[i, i] += damping
             g[i] = -g[i]

@@ -53,12 +53,6 @@ def rotation_quaternion(u0, u1, u2):
 
 
 @no_refcount
-def quat_exp(u, out):
-    """Unit quaternion of rotation vector ``u``."""
-    out[0], out[1], out[2], out[3] = rotation_quaternion(u[0], u[1], u[2])
-
-
-@no_refcount
 def rotation_vector(w, x, y, z):
     """Rotation vector (angle in [0, pi]) of quaternion (w, x, y, z), as a tuple."""
     if w < 0.0:
@@ -98,12 +92,3 @@ def left_jacobian_inverse_rows(px, py, pz):
         -0.5 * px + c * py * pz,
         1.0 + c * (pz * pz - th2),
     )
-
-
-@no_refcount
-def left_jacobian_inverse(phi, out):
-    """J_l^{-1}(phi) of SO(3) into ``out`` (3, 3) (see :func:`left_jacobian_inverse_rows`)."""
-    j = left_jacobian_inverse_rows(phi[0], phi[1], phi[2])
-    for r in range(3):
-        for c in range(3):
-            out[r, c] = j[3 * r + c]

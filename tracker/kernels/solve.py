@@ -181,22 +181,36 @@ def limit_cost(quats, rot, body_parent, limits, weight, h, g, accumulate):
             continue
         jl = left_jacobian_inverse_rows(r0, r1, r2)
         p = rot[body_parent[b]]
-        o = 3 + 3 * b
-        for i in range(3):  # row i of a = J_l^{-1} W_p^T, weighted by the excess e_i
+        for i in range(3):  # each component, weighted by its excess e_i
             ei = e0 if i == 0 else (e1 if i == 1 else e2)
-            if ei == 0.0:
-                continue
-            j0, j1, j2 = jl[3 * i], jl[3 * i + 1], jl[3 * i + 2]
-            a = (
-                j0 * p[0, 0] + j1 * p[0, 1] + j2 * p[0, 2],
-                j0 * p[1, 0] + j1 * p[1, 1] + j2 * p[1, 2],
-                j0 * p[2, 0] + j1 * p[2, 1] + j2 * p[2, 2],
-            )
-            for j in range(3):
-                g[o + j] += weight * a[j] * ei
-                for k in range(3):
-                    h[o + j, o + k] += weight * a[j] * a[k]
+            if ei != 0.0:
+                add_joint_row_terms(joint_row(jl, i, p), ei, weight, 3 + 3 * b, h, g)
     return cost
+
+
+@no_refcount
+def joint_row(jl, i, p):
+    """Row i of J_l^{-1} W_p^T, as a tuple: how component i of a joint's rotation vector
+    moves with a small turn of its body (``jl``: the nine entries of
+    :func:`~tracker.kernels.quaternion.left_jacobian_inverse_rows`, ``p``: the parent
+    body's rotation W_p)."""
+    j0, j1, j2 = jl[3 * i], jl[3 * i + 1], jl[3 * i + 2]
+    return (
+        j0 * p[0, 0] + j1 * p[0, 1] + j2 * p[0, 2],
+        j0 * p[1, 0] + j1 * p[1, 1] + j2 * p[1, 2],
+        j0 * p[2, 0] + j1 * p[2, 1] + j2 * p[2, 2],
+    )
+
+
+@no_refcount
+def add_joint_row_terms(a, residual, weight, o, h, g):
+    """Gauss-Newton terms of ``weight * residual**2`` for a residual with gradient row
+    ``a`` (3,) on the three unknowns from ``o``: ``weight a residual`` into g,
+    ``weight a a^T`` into h."""
+    for j in range(3):
+        g[o + j] += weight * a[j] * residual
+        for k in range(3):
+            h[o + j, o + k] += weight * a[j] * a[k]
 
 
 @njit(cache=True)
