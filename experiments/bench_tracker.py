@@ -294,11 +294,15 @@ def _labeling_row(job: tuple) -> dict:
     ids, labels = res.identities[first:], rec.truth.labels[first:]
     on_marker = (ids >= 0) & (labels >= 0)
     named = np.array([segment[int(i)] for i in ids[on_marker]], dtype=np.int64)
+    # the tracker's own attachment: was the labeling marker on the observation's true bone?
+    true_segment = rec.truth.marker_segment[labels[on_marker]]
+    attached = res.segments[first:][on_marker]
     return {
         "accuracy": res.truth["labeling_accuracy"],
         "root_within_5cm": res.truth["root_within_5cm"],
         "restarts": res.reinitializations,
-        "named_right": float(np.mean(named == rec.truth.marker_segment[labels[on_marker]])),
+        "named_right": float(np.mean(named == true_segment)),
+        "attached_right": float(np.mean(attached == true_segment)),
         "labeled": labeled_share(labels, ids),
         "ghosts_labeled": float(np.mean(ids[labels < 0] >= 0)) if np.any(labels < 0) else 0.0,
     }
@@ -318,8 +322,11 @@ def bench_labeling(
     accuracy, root within 5 cm), not only seed 0's twelve that the tests check: tracker
     changes move single misses from one recording to another, so judge them on many.
     Also the share of labeled marker observations the labeled output names for their true
-    segment (``named_right``), the share of marker observations labeled (``labeled``) and
-    of the simulator's ghost observations labeled (``ghosts_labeled``).
+    segment (``named_right``) and whose labeling marker the tracker had attached to that
+    segment in that frame (``attached_right``: a marker on the wrong bone, kept from a
+    start or moved there, biases the pose and the loss), the share of marker observations
+    labeled (``labeled``) and of the simulator's ghost observations labeled
+    (``ghosts_labeled``).
     ``markerset`` simulates the recordings with that set of markers (``dense``,
     ``lowerbody``, a file) and tracks them told the set (``told``) or not; ``rate``
     simulates them at that frame rate (Hz; default 100). ``body``: the
@@ -356,6 +363,9 @@ def bench_labeling(
         named = np.array([r["named_right"] for r in mine.values()])
         out[f"{ds}_named_right_mean"] = round(float(named.mean()), 4)
         out[f"{ds}_named_right_min"] = round(float(named.min()), 4)
+        attached = np.array([r["attached_right"] for r in mine.values()])
+        out[f"{ds}_attached_right_mean"] = round(float(attached.mean()), 4)
+        out[f"{ds}_attached_right_min"] = round(float(attached.min()), 4)
         labeled = np.array([r["labeled"] for r in mine.values()])
         out[f"{ds}_labeled_mean"] = round(float(labeled.mean()), 4)
         out[f"{ds}_labeled_min"] = round(float(labeled.min()), 4)

@@ -78,12 +78,13 @@ def cover_segments(dist_row, own, widths, tolerance, t, covered_at):
 
 @njit(cache=True)
 def finish_frame(
-    t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, identities, terms, truth
+    t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, base, identities, segments, terms, truth
 ):
     """Everything after the association of frame t: solve C_t (pairs still farther than
     the gate after the solve were wrong: solve again without them), pull uncovered limbs
     into unlabeled points now and then, update the markers, and write the frame's f-hat,
-    CY, UO, COV (:func:`cover_segments`) and identities (at ``base`` + observation index).
+    CY, UO, COV (:func:`cover_segments`), identities and the segments their markers sit on
+    (at ``base`` + observation index).
     The records are those of :func:`predict_frame`; ``cfg`` is the
     :class:`~tracker.tracking.records.KernelSettings`.
     ``truth`` = (true marker of each observation, segment of each true marker): with
@@ -158,6 +159,7 @@ def finish_frame(
         k = pair_mk[n]
         if mk.state[k] == CONFIRMED:
             identities[base + pair_obs[n]] = mk.ids[k]
+            segments[base + pair_obs[n]] = mk.seg[k]
             labeled += 1
             cover_segments(dist[pair_obs[n]], mk.seg[k], sk.widths, cfg.surface_tolerance, t,
                            covered_at)  # fmt: skip
@@ -225,9 +227,10 @@ def true_pairs(obs_labels, mk):
 
 
 @njit(cache=True)
-def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
+def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, segments, terms):
     """Track frame t of ``frames`` (a :class:`~tracker.tracking.records.Frames`): predict,
-    associate, solve, update the markers, write the frame's identities and terms. A point
+    associate, solve, update the markers, write the frame's identities (and the segment of
+    each labeling marker into ``segments``) and terms. A point
     written twice in a frame is one observation: the tracker sees it once, and the repeat
     stays unlabeled (it must not become a second marker). Returns the observations seen
     and the pairs used."""
@@ -245,13 +248,15 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
             pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
         lap(buf.clock, 1, tick)
         n_pairs = finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, a,
-                               identities, terms, (labels, frames.label_segment))  # fmt: skip
+                               identities, segments, terms,
+                               (labels, frames.label_segment))  # fmt: skip
         return obs.shape[0], n_pairs
     rows = a + np.flatnonzero(~frames.repeated[a:b])
     obs = np.empty((rows.shape[0], 3))
     for n in range(rows.shape[0]):
         obs[n] = frames.points[rows[n]]
     out_ids = np.full(rows.shape[0], -1, dtype=np.int64)
+    out_segs = np.full(rows.shape[0], -1, dtype=np.int16)
     d2, in_use = predict_frame(motion, sk, mk, obs, buf)
     tick = lap(buf.clock, 0, tick)
     if cfg.oracle:
@@ -262,10 +267,11 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
         pair_obs, pair_mk = associate(d2, in_use, mk, t, cfg)
     lap(buf.clock, 1, tick)
     n_pairs = finish_frame(t, obs, pair_obs, pair_mk, motion, sk, mk, cfg, buf, 0, out_ids,
-                           terms, (labels, frames.label_segment))  # fmt: skip
+                           out_segs, terms, (labels, frames.label_segment))  # fmt: skip
     labeled = 0
     for n in range(rows.shape[0]):  # the repeats are observations left unlabeled (UO)
         identities[rows[n]] = out_ids[n]
+        segments[rows[n]] = out_segs[n]
         if out_ids[n] >= 0:
             labeled += 1
     terms[t, 2] = 1.0 - labeled / (b - a)
@@ -275,13 +281,13 @@ def track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms):
 @njit(cache=True)
 def track_frames(t, frames, motion, sk, mk, cfg, buf, out, rule, loop):
     """Track frames t, t + 1, ... (:func:`track_frame`) into ``out`` = (identities, terms,
-    roots, quaternions) until the recording ends or the body must be found again: lost
+    roots, quaternions, segments) until the recording ends or the body must be found again: lost
     (``rule.lost_frames`` frames without ``cfg.min_pairs`` pairs) or partly lost (fewer
     than ``rule.bad_share`` of the observations, at most the template's marker count,
     labeled for ``loop[3]`` frames in a row), when the frame holds enough points to start
     from. ``loop`` = [lost for, bad for, good for, wait] carries over between calls.
     Returns the frame to start again at, or the number of frames when done."""
-    identities, terms, roots, quats_out = out
+    identities, terms, roots, quats_out, segments = out
     n_t = frames.offsets.shape[0] - 1
     while t < n_t:
         n_obs = frames.offsets[t + 1] - frames.offsets[t]
@@ -292,7 +298,7 @@ def track_frames(t, frames, motion, sk, mk, cfg, buf, out, rule, loop):
         lost = loop[0] >= rule.lost_frames or loop[1] >= loop[3]
         if lost and n_obs >= rule.enough and not cfg.oracle:  # the oracle is never lost
             return t
-        _, n_pairs = track_frame(t, frames, motion, sk, mk, cfg, buf, identities, terms)
+        _, n_pairs = track_frame(t, frames, motion, sk, mk, cfg, buf, identities, segments, terms)
         loop[0] = loop[0] + 1 if n_pairs < cfg.min_pairs else 0
         if n_pairs < rule.bad_share * min(n_obs, rule.n_template):  # ghosts aside
             loop[1], loop[2] = loop[1] + 1, 0

@@ -59,6 +59,9 @@ class TrackResult:
     root: np.ndarray  # (T, 3)
     quaternions: np.ndarray  # (T, n_bodies, 4)
     identities: np.ndarray  # (N,) marker id per observation, -1 unlabeled
+    # (N,) the segment the labeling marker sat on in that frame (int16), -1 unlabeled: a
+    # marker the tracker attached to the wrong bone shows here (bench labeling)
+    segments: np.ndarray
     terms: dict[str, np.ndarray]  # per-frame f-hat, CY, UO, COV over the scored range
     loss: float
     components: dict[str, float]  # mean of each term over the scored range
@@ -158,6 +161,7 @@ def track(
         root=state["root"],
         quaternions=state["quats"],
         identities=state["identities"],
+        segments=state["segments"],
         terms=terms,
         loss=loss,
         components=components,
@@ -287,6 +291,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
     roots = np.full((n_t, 3), np.nan)
     quats_out = np.full((n_t, nb, 4), np.nan)
     identities = np.full(rec.n_points, -1, dtype=np.int64)
+    segments = np.full(rec.n_points, -1, dtype=np.int16)  # of each labeling marker
     terms = np.zeros((n_t, len(TERMS)))
     terms[:t0, 1] = rec.counts()[:t0] * cfg.cy_cap**2
     terms[:t0, 2:] = 1.0  # before the start: fully unlabeled and uncovered
@@ -311,14 +316,14 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
                        enough=enough, n_template=n_template,
                        bad_share=cfg.soft_lost_share)  # fmt: skip
     loop = np.array([0, 0, 0, soft], dtype=np.int64)  # lost for, bad for, good for, wait
-    out = (identities, terms, roots, quats_out)
+    out = (identities, terms, roots, quats_out, segments)
     c0 = time.process_time()
     t, body = t0, starts[0]
     if len(starts) > 1:  # both facings, for a moment: the better one goes on from where it is
         window = min(in_frames(cfg.facing_window, rec.rate, 1), n_t - t0)
         body, t, out, loop, lookahead = _better_start(starts, frames, t0, window, sk, kcfg, buf,
                                                       out, rule, loop, cfg)  # fmt: skip
-        identities, terms, roots, quats_out = out
+        identities, terms, roots, quats_out, segments = out
     # after a window that ended in a loss, this returns at once and the loop below restarts
     t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
     c1 = time.process_time()
@@ -346,6 +351,7 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         "root": roots,
         "quats": quats_out,
         "identities": identities,
+        "segments": segments,
         "terms": {name: terms[:, i] for i, name in enumerate(TERMS)},
         "n_markers": int(body.mk.next_id[0]),
         "restart_frames": np.array(restarts, dtype=np.int64),
@@ -399,8 +405,8 @@ def _window_score(terms, offsets, t0, t_end, t1, cfg) -> float:
 
 
 def save_result(result: TrackResult, path, summary: dict | None = None):
-    """Write a result as ``.npz``: per-frame root, quaternions and terms, identities, and
-    the summary as a JSON string."""
+    """Write a result as ``.npz``: per-frame root, quaternions and terms, identities and
+    their markers' segments, and the summary as a JSON string."""
     import json
     from pathlib import Path
 
@@ -411,6 +417,7 @@ def save_result(result: TrackResult, path, summary: dict | None = None):
         root=result.root,
         quaternions=result.quaternions,
         identities=result.identities,
+        segments=result.segments,
         **{f"term_{k}": v for k, v in result.terms.items()},
         summary=np.str_(json.dumps(summary or result.summary())),
     )

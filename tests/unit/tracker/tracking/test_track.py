@@ -76,6 +76,30 @@ def test_the_oracle_gives_every_marker_observation_its_true_marker(tiny):
     assert res.truth["labeling_accuracy"] > 0.99
 
 
+def test_each_labeled_observation_names_its_markers_segment_and_the_oracle_the_true_one(tiny):
+    res = track(tiny, tiny.truth.skeleton(), oracle=True)  # the oracle's markers are true ones
+    labeled = res.identities >= 0
+    np.testing.assert_array_equal(res.segments >= 0, labeled)  # -1 exactly where unlabeled
+    true_segment = tiny.truth.marker_segment[tiny.truth.labels[labeled]]
+    np.testing.assert_array_equal(res.segments[labeled], true_segment)
+
+
+def test_a_repeated_point_names_no_segment(tiny):
+    dup = _add_points(tiny, _copies)
+    res = track(dup, dup.truth.skeleton())
+    assert np.all(res.segments[dup.repeated_points] == -1)
+    np.testing.assert_array_equal(res.segments >= 0, res.identities >= 0)
+
+
+def test_a_saved_result_keeps_the_identities_and_their_segments(tiny, tmp_path):
+    from tracker.tracking.track import save_result
+
+    res = track(tiny, tiny.truth.skeleton())
+    with np.load(save_result(res, tmp_path / "res.npz")) as saved:
+        np.testing.assert_array_equal(saved["identities"], res.identities)
+        np.testing.assert_array_equal(saved["segments"], res.segments)
+
+
 def test_the_oracle_tracks_a_wrong_skeleton_with_the_true_association(tiny):
     wrong = tiny.truth.skeleton().template.skeleton(1.2 * tiny.truth.skeleton().parameters())
     res = track(tiny, wrong, oracle=True)
