@@ -147,6 +147,20 @@ def best_surface(z, start, end, widths):
 
 
 @no_refcount
+def _side_distance(z, a, b, width):
+    """Distance of z to the cylinder of radius ``width`` around bone a-b, cut off at the
+    bone's ends (past an end, to the rim)."""
+    abx, aby, abz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    px, py, pz = z[0] - a[0], z[1] - a[1], z[2] - a[2]
+    den = abx * abx + aby * aby + abz * abz
+    u = (px * abx + py * aby + pz * abz) / den if den > 0.0 else 0.0
+    dx, dy, dz = px - u * abx, py - u * aby, pz - u * abz
+    radial = np.sqrt(dx * dx + dy * dy + dz * dz) - width
+    over = -u if u < 0.0 else (u - 1.0 if u > 1.0 else 0.0)
+    return np.sqrt(over * over * den + radial * radial)
+
+
+@no_refcount
 def nearest_side(z, start, end, widths):
     """Segment whose cylinder lies closest to z, the cylinder cut off at the bone's ends:
     past an end, the distance is to the rim. A point just below a knee lies on the
@@ -154,17 +168,24 @@ def nearest_side(z, start, end, widths):
     best = 1e300
     best_s = -1
     for s in range(start.shape[0]):
-        abx, aby, abz = end[s, 0] - start[s, 0], end[s, 1] - start[s, 1], end[s, 2] - start[s, 2]
-        px, py, pz = z[0] - start[s, 0], z[1] - start[s, 1], z[2] - start[s, 2]
-        den = abx * abx + aby * aby + abz * abz
-        u = (px * abx + py * aby + pz * abz) / den if den > 0.0 else 0.0
-        dx, dy, dz = px - u * abx, py - u * aby, pz - u * abz
-        radial = np.sqrt(dx * dx + dy * dy + dz * dz) - widths[s]
-        over = -u if u < 0.0 else (u - 1.0 if u > 1.0 else 0.0)
-        e = np.sqrt(over * over * den + radial * radial)
+        e = _side_distance(z, start[s], end[s], widths[s])
         if e < best:
             best = e
             best_s = s
+    return best_s
+
+
+@no_refcount
+def nearest_marked_side(z, start, end, widths, limit):
+    """:func:`nearest_side` among the segments that carry markers (``limit`` > 0)."""
+    best = 1e300
+    best_s = -1
+    for s in range(start.shape[0]):
+        if limit[s] > 0:
+            e = _side_distance(z, start[s], end[s], widths[s])
+            if e < best:
+                best = e
+                best_s = s
     return best_s
 
 

@@ -7,9 +7,10 @@ from tracker.kernels import no_refcount
 from tracker.kernels.geometry import (
     closest_on_bone,
     joint_distance,
+    nearest_marked_side,
     nearest_marked_surface,
 )
-from tracker.kernels.kinematics import marker_positions, to_local
+from tracker.kernels.kinematics import forward_kinematics, marker_positions, to_local
 
 FREE, TENTATIVE, CONFIRMED = 0, 1, 2
 
@@ -336,3 +337,57 @@ def update_markers(t, obs, dist, pair_obs, pair_mk, sk, mk, cfg, buf):
         n_ids += 1
         made[i] = True
     mk.next_id[0] = n_ids
+
+
+@njit(cache=True)
+def reattach_by_side(points, offsets, identities, roots, quats, t0, t1, sk, mk, min_seen,
+                     share, rot, start, end):  # fmt: skip
+    """Move each confirmed marker to the segment whose cylinder side
+    (:func:`~tracker.kernels.geometry.nearest_marked_side`) its observations of frames
+    t0 .. t1 - 1 lay nearest most often, in the poses tracked there (``roots``,
+    ``quats``; ``identities`` per observation), when it was seen at least ``min_seen``
+    times, that is another segment and it holds at least ``share`` of them. Its offset
+    becomes its mean position in that segment's frame over those frames. One frame hardly
+    tells a marker beside a joint from one across it (a start fit attaches by the capsule,
+    whose caps overlap at the joint); a second of tracked poses does. Returns how many
+    moved."""
+    ns, cap, n_ids = start.shape[0], mk.ids.shape[0], mk.next_id[0]
+    slot = np.full(n_ids, -1, dtype=np.int64)
+    for k in range(cap):
+        if mk.state[k] == CONFIRMED and 0 <= mk.ids[k] < n_ids:
+            slot[mk.ids[k]] = k
+    votes = np.zeros((cap, ns), dtype=np.int64)
+    local_sum = np.zeros((cap, ns, 3))
+    local = np.empty(3)
+    for t in range(t0, t1):
+        if not (np.isfinite(roots[t, 0]) and np.isfinite(roots[t, 1]) and np.isfinite(roots[t, 2])):
+            continue
+        forward_kinematics(roots[t], quats[t], sk.parent, sk.body, sk.bones, rot, start, end)
+        for i in range(offsets[t], offsets[t + 1]):
+            m = identities[i]
+            if m < 0 or m >= n_ids or slot[m] < 0:
+                continue
+            k = slot[m]
+            s = nearest_marked_side(points[i], start, end, sk.widths, sk.marker_limit)
+            votes[k, s] += 1
+            to_local(points[i], start[s], rot[sk.body[s]], local)
+            for x in range(3):
+                local_sum[k, s, x] += local[x]
+    moved = 0
+    for k in range(cap):
+        n = 0
+        w = 0
+        for s in range(ns):
+            n += votes[k, s]
+            if votes[k, s] > votes[k, w]:
+                w = s
+        if n < min_seen or n == 0 or w == mk.seg[k] or votes[k, w] < share * n:
+            continue
+        mk.seg[k] = w
+        for x in range(3):
+            mk.off[k, x] = local_sum[k, w, x] / votes[k, w]
+            mk.anchor[k, x] = mk.off[k, x]
+        mk.nb[k] = -1
+        mk.alt_n[k] = 0
+        moved += 1
+    return moved

@@ -104,6 +104,12 @@ class TrackerSettings:
     facing_window: float = 1.0  # s: at the start the best fit of each facing is tracked
     # this long, and the one that tracks better (Eq. 4's frame score) goes on; 0: the best
     # fit of the start frame alone
+    reattach_share: float = 0.0  # after the facing window a marker moves to the segment
+    # whose cylinder side at least this share of its window observations lay nearest
+    # (tracker.kernels.markers.reattach_by_side); 0: never (version 8). Off: with 0.6 the
+    # landscape holds better, but the loss stops rising for 5 of the sheep's parameters
+    # (docs/tracker-history.md, "Tried after version 8: markers re-attached ...")
+    reattach_seen: float = 0.2  # s: seen at least this long in the window to be moved
 
     def __post_init__(self):
         for f in fields(self):
@@ -199,6 +205,8 @@ RANGES: dict[str, Range] = {
     "shift": _NON_NEGATIVE,
     "shift_gain": Range(0.0, 1.0, lo_open=True),
     "facing_window": _NON_NEGATIVE,
+    "reattach_share": _SHARE,
+    "reattach_seen": _NON_NEGATIVE,
     "attach_tolerance": _POSITIVE,
 }
 

@@ -36,7 +36,7 @@ from tracker.io.recording import Recording
 from tracker.kernels.clock import PHASES
 from tracker.kernels.frame import track_frames
 from tracker.kernels.kinematics import forward_kinematics
-from tracker.kernels.markers import CONFIRMED, on_skin
+from tracker.kernels.markers import CONFIRMED, on_skin, reattach_by_side
 from tracker.tracking.initialize import facings, initialize
 from tracker.tracking.records import Buffers, Frames, MarkerState, Motion, RestartRule, new_markers
 from tracker.tracking.settings import TrackerSettings, confirm_hits, in_frames, kernel_settings
@@ -324,6 +324,10 @@ def _run(rec: Recording, skeleton: Skeleton, arr: SkeletonArrays, t0: int, cfg: 
         body, t, out, loop, lookahead = _better_start(starts, frames, t0, window, sk, kcfg, buf,
                                                       out, rule, loop, cfg)  # fmt: skip
         identities, terms, roots, quats_out, segments = out
+        if cfg.reattach_share > 0.0:
+            reattach_by_side(frames.points, frames.offsets, identities, roots, quats_out, t0, t,
+                             sk, body.mk, in_frames(cfg.reattach_seen, rec.rate),
+                             cfg.reattach_share, buf.rot, buf.start, buf.end)  # fmt: skip
     # after a window that ended in a loss, this returns at once and the loop below restarts
     t = track_frames(t, frames, body.motion, sk, body.mk, kcfg, buf, out, rule, loop)
     c1 = time.process_time()

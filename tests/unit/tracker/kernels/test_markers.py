@@ -1,4 +1,5 @@
-"""tracker.kernels.markers: when a marker near a joint moves to the bone beyond it."""
+"""tracker.kernels.markers: when a marker near a joint moves to the bone beyond it, and
+when the re-attachment after the facing window moves it."""
 
 import numpy as np
 
@@ -66,3 +67,49 @@ def test_a_marker_keeping_its_distance_to_the_joint_moves_to_the_unseen_bone_the
 
 def test_a_marker_still_in_its_own_bones_frame_stays_though_the_bone_beyond_is_unseen():
     assert _hock_marker(moves_with_metatarsus=False, metatarsus_seen=False) is None
+
+
+def _knee_marker(below_knee: float, frames: int = 30):
+    """A marker the start put on the thigh, observed for ``frames`` frames at
+    ``below_knee`` metres along the shank from the knee, on the shank's skin (a thigh
+    capsule's cap covers it as well); returns the marker state after
+    :func:`~tracker.kernels.markers.reattach_by_side` over those frames."""
+    from tracker.body.model import KernelSkeleton
+    from tracker.kernels.markers import CONFIRMED, reattach_by_side
+    from tracker.tracking.records import new_markers
+
+    parent, body = np.array([-1, 0]), np.array([0, 1])
+    widths = np.array([0.06, 0.04])
+    bones = np.array([[0.0, 0.0, -0.45], [0.0, 0.0, -0.40]])  # thigh, then shank, hip at 0
+    sk = KernelSkeleton(parent, body, bones, widths, *(np.zeros(1) for _ in range(4)),
+                        np.array([2, 2]))  # fmt: skip
+    rng = np.random.default_rng(0)
+    knee = np.array([0.0, 0.0, -0.45])
+    points = knee + np.array([0.04, 0.0, -below_knee]) + rng.normal(0, 0.002, (frames, 3))
+    offsets = np.arange(frames + 1)
+    roots = np.zeros((frames, 3))
+    quats = np.zeros((frames, 2, 4))
+    quats[:, :, 0] = 1.0
+    mk = new_markers(1)
+    mk.seg[0], mk.state[0], mk.off[0] = 0, CONFIRMED, points[0]  # in the thigh's frame
+    rot, start, end = np.empty((2, 3, 3)), np.empty((2, 3)), np.empty((2, 3))
+    moved = reattach_by_side(points, offsets, np.zeros(frames, dtype=np.int64), roots, quats,
+                             0, frames, sk, mk, 20, 0.6, rot, start, end)  # fmt: skip
+    return moved, mk, points - knee
+
+
+def test_a_marker_on_the_shanks_side_moves_there_with_its_mean_position_in_that_frame():
+    moved, mk, local = _knee_marker(below_knee=0.05)
+    assert moved == 1 and mk.seg[0] == 1
+    np.testing.assert_allclose(mk.off[0], local.mean(axis=0), atol=1e-12)
+    np.testing.assert_array_equal(mk.anchor[0], mk.off[0])
+
+
+def test_a_marker_on_its_own_bones_side_stays():
+    moved, mk, _ = _knee_marker(below_knee=-0.10)  # 10 cm above the knee: the thigh's side
+    assert moved == 0 and mk.seg[0] == 0
+
+
+def test_a_marker_seen_too_few_frames_stays():
+    moved, mk, _ = _knee_marker(below_knee=0.05, frames=19)  # at least 20 asked for
+    assert moved == 0 and mk.seg[0] == 0

@@ -279,3 +279,19 @@ def test_a_start_given_up_early_in_the_facing_window_is_one_that_would_have_lost
     assert early.timing["lookahead_frames"] < through.timing["lookahead_frames"]
     np.testing.assert_array_equal(early.identities, through.identities)
     assert early.loss == through.loss
+
+
+def test_re_attachment_after_the_facing_window_puts_more_markers_on_their_true_bone():
+    """Off by default (``reattach_share = 0``, see docs/tracker-history.md); on the sheep's
+    study recording 1, tracked with the truth, it takes the labeled marker observations
+    whose marker sits on their true bone from 0.80 to 0.90."""
+    rec = simulate_recording("sheep", 1, "study", seed=0)
+
+    def on_true_bone(share):
+        res = track(rec, rec.truth.skeleton(), settings=TrackerSettings(reattach_share=share))
+        first = rec.offsets[res.start_frame]
+        ids, labels = res.identities[first:], rec.truth.labels[first:]
+        on = (ids >= 0) & (labels >= 0)
+        return np.mean(res.segments[first:][on] == rec.truth.marker_segment[labels[on]])
+
+    assert on_true_bone(0.6) > on_true_bone(0.0) + 0.05
