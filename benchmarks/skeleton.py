@@ -51,8 +51,9 @@ class SkeletonBenchmark(Benchmark):
     # surface; 8: the start fits' rigid stage solves the root's six degrees of freedom alone,
     # each free-fit stage takes 15 iterations, not 25, the best fits of both facings are
     # refined, and the best of each is tracked for 1 s, the better one kept (facing_window;
-    # docs/tracker-history.md)
-    version = "8"
+    # docs/tracker-history.md); 9: after that second each marker moves to the segment whose
+    # cylinder side its observations lay nearest (reattach_share)
+    version = "9"
 
     def __init__(
         self,

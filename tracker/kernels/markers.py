@@ -346,11 +346,15 @@ def reattach_by_side(points, offsets, identities, roots, quats, t0, t1, sk, mk, 
     (:func:`~tracker.kernels.geometry.nearest_marked_side`) its observations of frames
     t0 .. t1 - 1 lay nearest most often, in the poses tracked there (``roots``,
     ``quats``; ``identities`` per observation), when it was seen at least ``min_seen``
-    times, that is another segment and it holds at least ``share`` of them. Its offset
-    becomes its mean position in that segment's frame over those frames. One frame hardly
-    tells a marker beside a joint from one across it (a start fit attaches by the capsule,
-    whose caps overlap at the joint); a second of tracked poses does. Returns how many
-    moved."""
+    times, that is another segment and it holds at least ``share`` of them. One frame
+    hardly tells a marker beside a joint from one across it (a start fit attaches by the
+    capsule, whose caps overlap at the joint); a second of tracked poses does. Its offset
+    becomes its mean position in that segment's frame over those frames when another
+    marker held the segment there for ``min_seen`` observations; otherwise that frame was
+    never tracked (a bone with one marker, held by its prior while the marker sat on the
+    neighbour), a mean in it is meaningless, and the offset is the position in the last
+    frame instead, as for a neighbour move: its distance to the joint is right, and the
+    solve turns the bone to it. Returns how many moved."""
     ns, cap, n_ids = start.shape[0], mk.ids.shape[0], mk.next_id[0]
     slot = np.full(n_ids, -1, dtype=np.int64)
     for k in range(cap):
@@ -358,6 +362,8 @@ def reattach_by_side(points, offsets, identities, roots, quats, t0, t1, sk, mk, 
             slot[mk.ids[k]] = k
     votes = np.zeros((cap, ns), dtype=np.int64)
     local_sum = np.zeros((cap, ns, 3))
+    last = np.zeros((cap, ns, 3))  # the latest position in each segment's frame
+    held = np.zeros(ns, dtype=np.int64)  # observations of the markers on each segment
     local = np.empty(3)
     for t in range(t0, t1):
         if not (np.isfinite(roots[t, 0]) and np.isfinite(roots[t, 1]) and np.isfinite(roots[t, 2])):
@@ -370,9 +376,11 @@ def reattach_by_side(points, offsets, identities, roots, quats, t0, t1, sk, mk, 
             k = slot[m]
             s = nearest_marked_side(points[i], start, end, sk.widths, sk.marker_limit)
             votes[k, s] += 1
+            held[mk.seg[k]] += 1
             to_local(points[i], start[s], rot[sk.body[s]], local)
             for x in range(3):
                 local_sum[k, s, x] += local[x]
+                last[k, s, x] = local[x]
     moved = 0
     for k in range(cap):
         n = 0
@@ -385,7 +393,10 @@ def reattach_by_side(points, offsets, identities, roots, quats, t0, t1, sk, mk, 
             continue
         mk.seg[k] = w
         for x in range(3):
-            mk.off[k, x] = local_sum[k, w, x] / votes[k, w]
+            if held[w] >= min_seen:  # w's frame was tracked there
+                mk.off[k, x] = local_sum[k, w, x] / votes[k, w]
+            else:
+                mk.off[k, x] = last[k, w, x]
             mk.anchor[k, x] = mk.off[k, x]
         mk.nb[k] = -1
         mk.alt_n[k] = 0

@@ -104,11 +104,9 @@ class TrackerSettings:
     facing_window: float = 1.0  # s: at the start the best fit of each facing is tracked
     # this long, and the one that tracks better (Eq. 4's frame score) goes on; 0: the best
     # fit of the start frame alone
-    reattach_share: float = 0.0  # after the facing window a marker moves to the segment
+    reattach_share: float = 0.6  # after the facing window a marker moves to the segment
     # whose cylinder side at least this share of its window observations lay nearest
-    # (tracker.kernels.markers.reattach_by_side); 0: never (version 8). Off: with 0.6 the
-    # landscape holds better, but the loss stops rising for 5 of the sheep's parameters
-    # (docs/tracker-history.md, "Tried after version 8: markers re-attached ...")
+    # (tracker.kernels.markers.reattach_by_side; version 9); 0: never (version 8)
     reattach_seen: float = 0.2  # s: seen at least this long in the window to be moved
 
     def __post_init__(self):

@@ -193,13 +193,14 @@ def _right_by_side_and_by_capsule(rec, result):
 
 
 # Over the 4 sheep default recordings of seed 0 (n = 4; ground truth tracked), measured
-# today: right by side 0.888, 0.949, 0.962, 0.929 against by capsule 0.806, 0.881, 0.881,
-# 0.855, gains 0.082, 0.068, 0.081, 0.074 (mean 0.076, spread under 0.01). The bar: naming
-# by side is better on every recording, and by at least 0.04 on average: half today's
-# gain, so a change that loses most of the side rule's advantage fails, while one that
-# moves single recordings by a point does not. (Humans gain less, 0.02 to 0.03: their
-# markers sit less often next to a joint, so the claim is the sheep's.)
-SIDE_GAIN_MEAN = 0.04
+# with skeleton benchmark version 9: gains of naming by side over naming by capsule 0.052,
+# 0.012, 0.025, 0.048 (mean 0.034; version 8, whose start attachments stayed wrong more
+# often, gained 0.068 to 0.082). The bar: naming by side is better on every recording, and
+# by at least 0.017 on average: half the gain, so a change that loses most of the side
+# rule's advantage fails, while one that moves single recordings by a point does not.
+# (Humans gain less: their markers sit less often next to a joint, so the claim is the
+# sheep's.)
+SIDE_GAIN_MEAN = 0.017
 
 
 def test_sheep_markers_are_named_by_side_better_than_by_capsule(default_recording, tracked_default):

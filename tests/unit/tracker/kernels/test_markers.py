@@ -69,11 +69,13 @@ def test_a_marker_still_in_its_own_bones_frame_stays_though_the_bone_beyond_is_u
     assert _hock_marker(moves_with_metatarsus=False, metatarsus_seen=False) is None
 
 
-def _knee_marker(below_knee: float, frames: int = 30):
+def _knee_marker(below_knee: float, frames: int = 30, shank_held: bool = False):
     """A marker the start put on the thigh, observed for ``frames`` frames at
     ``below_knee`` metres along the shank from the knee, on the shank's skin (a thigh
-    capsule's cap covers it as well); returns the marker state after
-    :func:`~tracker.kernels.markers.reattach_by_side` over those frames."""
+    capsule's cap covers it as well); with ``shank_held`` a second marker, on the shank
+    from the start, is observed in every frame too. Returns how many moved, the marker
+    state after :func:`~tracker.kernels.markers.reattach_by_side` over those frames and
+    the first marker's observations relative to the knee."""
     from tracker.body.model import KernelSkeleton
     from tracker.kernels.markers import CONFIRMED, reattach_by_side
     from tracker.tracking.records import new_markers
@@ -86,22 +88,37 @@ def _knee_marker(below_knee: float, frames: int = 30):
     rng = np.random.default_rng(0)
     knee = np.array([0.0, 0.0, -0.45])
     points = knee + np.array([0.04, 0.0, -below_knee]) + rng.normal(0, 0.002, (frames, 3))
-    offsets = np.arange(frames + 1)
+    per_frame = 2 if shank_held else 1
+    cloud = np.zeros((frames, per_frame, 3))
+    cloud[:, 0] = points
+    if shank_held:
+        cloud[:, 1] = knee + np.array([-0.04, 0.0, -0.2])
+    ids = np.tile(np.arange(per_frame), frames)
+    offsets = np.arange(frames + 1) * per_frame
     roots = np.zeros((frames, 3))
     quats = np.zeros((frames, 2, 4))
     quats[:, :, 0] = 1.0
-    mk = new_markers(1)
+    mk = new_markers(2)
     mk.seg[0], mk.state[0], mk.off[0] = 0, CONFIRMED, points[0]  # in the thigh's frame
+    mk.seg[1], mk.state[1], mk.off[1] = 1, CONFIRMED, cloud[0, 1 % per_frame] - knee
     rot, start, end = np.empty((2, 3, 3)), np.empty((2, 3)), np.empty((2, 3))
-    moved = reattach_by_side(points, offsets, np.zeros(frames, dtype=np.int64), roots, quats,
-                             0, frames, sk, mk, 20, 0.6, rot, start, end)  # fmt: skip
+    moved = reattach_by_side(cloud.reshape(-1, 3), offsets, ids, roots, quats, 0, frames, sk,
+                             mk, 20, 0.6, rot, start, end)  # fmt: skip
     return moved, mk, points - knee
 
 
-def test_a_marker_on_the_shanks_side_moves_there_with_its_mean_position_in_that_frame():
-    moved, mk, local = _knee_marker(below_knee=0.05)
+def test_a_marker_on_the_side_of_a_held_shank_moves_there_with_its_mean_position():
+    moved, mk, local = _knee_marker(below_knee=0.05, shank_held=True)
     assert moved == 1 and mk.seg[0] == 1
     np.testing.assert_allclose(mk.off[0], local.mean(axis=0), atol=1e-12)
+    np.testing.assert_array_equal(mk.anchor[0], mk.off[0])
+
+
+def test_a_marker_moving_to_a_shank_no_marker_held_takes_its_last_position():
+    # the shank's frame was never tracked in the window: only the last frame's pose counts
+    moved, mk, local = _knee_marker(below_knee=0.05)
+    assert moved == 1 and mk.seg[0] == 1
+    np.testing.assert_allclose(mk.off[0], local[-1], atol=1e-12)
     np.testing.assert_array_equal(mk.anchor[0], mk.off[0])
 
 

@@ -282,9 +282,9 @@ def test_a_start_given_up_early_in_the_facing_window_is_one_that_would_have_lost
 
 
 def test_re_attachment_after_the_facing_window_puts_more_markers_on_their_true_bone():
-    """Off by default (``reattach_share = 0``, see docs/tracker-history.md); on the sheep's
-    study recording 1, tracked with the truth, it takes the labeled marker observations
-    whose marker sits on their true bone from 0.80 to 0.90."""
+    """On by default since version 9 (``reattach_share = 0.6``; 0 turns it off); on the
+    sheep's study recording 1, tracked with the truth, it takes the labeled marker
+    observations whose marker sits on their true bone from 0.80 to 0.90."""
     rec = simulate_recording("sheep", 1, "study", seed=0)
 
     def on_true_bone(share):
