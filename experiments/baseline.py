@@ -1,4 +1,4 @@
-"""Another revision's tracker beside today's, in one process (``bench tracker --baseline``).
+"""Another revision's tracker beside today's (``bench tracker --baseline``).
 
 This machine's speed drifts by up to 2x within minutes, so two benchmark runs one after
 the other do not give the ratio of two versions' speeds. Tracking each (recording,
@@ -8,19 +8,32 @@ The other revision's ``tracker`` package is exported with ``git archive`` into
 module reference in its sources), so that both import side by side; its numba cache
 stays there, so a second run does not compile again. Its ``track`` must accept today's
 ``track(recording, skeleton)`` call.
+
+For speed, the baseline tracks in a process of its own (:class:`BaselineProcess`), not
+beside today's tracker in one process. There, whichever copy's kernels are called second
+are slower: numba's fast dispatch matches each argument by a fingerprint of its structure,
+and the two copies' records (namedtuples of the same fields, of two classes) share their
+fingerprints, so every call of the second copy's kernels falls back to typing its
+arguments in Python (about 20 times the function calls of a track). Measured with today's
+tracker as its own baseline (HEAD, 10 male study tracks): 1.19x slower as the copy called
+second, in either order. :func:`baseline_track` (one process) still serves to compare
+outputs.
 """
 
 from __future__ import annotations
 
 import importlib
 import io
+import multiprocessing
 import re
 import subprocess
 import sys
 import tarfile
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["baseline_track", "rename_package"]
+__all__ = ["BaselineProcess", "BaselineResult", "baseline_track", "rename_package"]
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -41,8 +54,8 @@ def _commit(rev: str) -> str:
     return out.stdout.strip()
 
 
-def baseline_track(rev: str, cache: Path | None = None):
-    """(commit, ``track``) of revision ``rev``'s tracker, imported as ``tracker_<commit>``."""
+def _export(rev: str, cache: Path | None = None) -> tuple[str, Path]:
+    """(commit, folder holding ``tracker_<commit>``) of revision ``rev``, exported once."""
     commit = _commit(rev)[:12]
     name = f"tracker_{commit}"
     home = Path(cache or ROOT / "results" / ".baseline") / commit
@@ -57,6 +70,67 @@ def baseline_track(rev: str, cache: Path | None = None):
             path.write_text(rename_package(path.read_text(), "tracker", name))
         (staging / "tracker").rename(package)
         staging.rmdir()
+    return commit, home
+
+
+def _import_track(commit: str, home: Path):
     if str(home) not in sys.path:
         sys.path.insert(0, str(home))
-    return commit, importlib.import_module(f"{name}.tracking.track").track
+    return importlib.import_module(f"tracker_{commit}.tracking.track").track
+
+
+def baseline_track(rev: str, cache: Path | None = None):
+    """(commit, ``track``) of revision ``rev``'s tracker, imported as ``tracker_<commit>``
+    into this process (for outputs; for speed use :class:`BaselineProcess`)."""
+    commit, home = _export(rev, cache)
+    return commit, _import_track(commit, home)
+
+
+@dataclass
+class BaselineResult:
+    """What the baseline process sends back of a track: enough to time and to compare."""
+
+    cpu_time: float
+    loss: float
+    frames_tracked: int
+
+
+_worker_track = None
+
+
+def _start_worker(commit: str, home: str) -> None:
+    global _worker_track
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+    _worker_track = _import_track(commit, Path(home))
+
+
+def _track_in_worker(recording, skeleton) -> BaselineResult:
+    res = _worker_track(recording, skeleton)
+    return BaselineResult(float(res.cpu_time), float(res.loss), int(res.frames_tracked))
+
+
+class BaselineProcess:
+    """Revision ``rev``'s tracker in a spawned process of its own (one BLAS thread), called
+    like ``track(recording, skeleton)``; returns a :class:`BaselineResult` whose CPU time
+    was measured there. One call at a time, so that it never runs beside today's. Use as a
+    context manager (the process ends with it)."""
+
+    def __init__(self, rev: str, cache: Path | None = None):
+        self.commit, home = _export(rev, cache)
+        spawn = multiprocessing.get_context("spawn")
+        self._pool = ProcessPoolExecutor(1, mp_context=spawn, initializer=_start_worker,
+                                         initargs=(self.commit, str(home)))  # fmt: skip
+
+    def __call__(self, recording, skeleton) -> BaselineResult:
+        return self._pool.submit(_track_in_worker, recording, skeleton).result()
+
+    def close(self) -> None:
+        self._pool.shutdown()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -182,65 +182,74 @@ def bench_tracker(
     ``<body>.baseline_truth_fps``, ``baseline_box_fps`` and the speed-ups, ratios of CPU
     time that do not drift with the machine's speed."""
     import resource
-    import tracemalloc
 
     from threadpoolctl import threadpool_limits
-
-    from tracker.synthetic.simulate import PROFILES, simulate_recording
-    from tracker.tracking.track import track
 
     out = {"benchmark": "tracker", "profile": profile, "box_skeletons": n_box,
            "paper_frames_per_s": "24 to 40"}  # fmt: skip
     base = None
     if baseline is not None:
-        from experiments.baseline import baseline_track
+        from experiments.baseline import BaselineProcess
 
-        commit, base = baseline_track(baseline)
-        out["baseline"] = commit
-    with threadpool_limits(1):
-        for ds in bodies:
-            recs = [
-                simulate_recording(ds, i, profile, 0)
-                for i in range(PROFILES[profile].recordings[ds])
-            ]
-            truth = recs[0].truth.skeleton()
-            track(recs[0], truth)  # warm-up: compilation
-            if base is not None:
-                base(recs[0], truth)
-            at_truth = _fps(recs, [truth] * (2 * len(recs)), base)
-            box = _fps(recs, _box_skeletons(truth.template, n_box), base)
-            row = {
-                "truth_fps": at_truth["fps"],
-                "box_fps": box["fps"],
-                "box_restarts_per_track": round(box["restarts"] / n_box, 2),
-                "truth_lookahead_share": at_truth["lookahead_share"],
-                "box_lookahead_share": box["lookahead_share"],
-                "truth_time_shares": at_truth["time_shares"],
-                "box_time_shares": box["time_shares"],
-            }
-            if base is not None:
-                row["baseline_truth_fps"] = at_truth["baseline_fps"]
-                row["baseline_box_fps"] = box["baseline_fps"]
-                row["truth_speedup"] = at_truth["speedup"]
-                row["box_speedup"] = box["speedup"]
-            if study is not None:
-                inc = _incumbents(study, ds, truth.template)
-                if inc:
-                    row["incumbent_fps"] = _fps(recs, inc)["fps"]
-                    row["incumbents"] = len(inc)
-            long = simulate_recording(ds, 0, "default", 0)
-            track(long, truth, start_frame=0)
-            cpu = np.median(
-                [track(long, long.truth.skeleton(), start_frame=0).cpu_time for _ in range(3)]
-            )
-            row["truth_fps_default_from_0"] = round(long.n_frames / cpu)
-            tracemalloc.start()
-            track(long, long.truth.skeleton(), start_frame=0)
-            row["track_peak_alloc_mb"] = round(tracemalloc.get_traced_memory()[1] / 2**20, 1)
-            tracemalloc.stop()
-            out[ds] = row
+        base = BaselineProcess(baseline)
+        out["baseline"] = base.commit
+    try:
+        with threadpool_limits(1):
+            _bench_bodies(out, bodies, profile, n_box, study, base)
+    finally:
+        if base is not None:
+            base.close()
     out["peak_rss_mb"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
     return {**out, **_machine()}
+
+
+def _bench_bodies(out, bodies, profile, n_box, study, base) -> None:
+    """:func:`bench_tracker`'s rows, one per body, into ``out``."""
+    import tracemalloc
+
+    from tracker.synthetic.simulate import PROFILES, simulate_recording
+    from tracker.tracking.track import track
+
+    for ds in bodies:
+        recs = [
+            simulate_recording(ds, i, profile, 0) for i in range(PROFILES[profile].recordings[ds])
+        ]
+        truth = recs[0].truth.skeleton()
+        track(recs[0], truth)  # warm-up: compilation
+        if base is not None:
+            base(recs[0], truth)
+        at_truth = _fps(recs, [truth] * (2 * len(recs)), base)
+        box = _fps(recs, _box_skeletons(truth.template, n_box), base)
+        row = {
+            "truth_fps": at_truth["fps"],
+            "box_fps": box["fps"],
+            "box_restarts_per_track": round(box["restarts"] / n_box, 2),
+            "truth_lookahead_share": at_truth["lookahead_share"],
+            "box_lookahead_share": box["lookahead_share"],
+            "truth_time_shares": at_truth["time_shares"],
+            "box_time_shares": box["time_shares"],
+        }
+        if base is not None:
+            row["baseline_truth_fps"] = at_truth["baseline_fps"]
+            row["baseline_box_fps"] = box["baseline_fps"]
+            row["truth_speedup"] = at_truth["speedup"]
+            row["box_speedup"] = box["speedup"]
+        if study is not None:
+            inc = _incumbents(study, ds, truth.template)
+            if inc:
+                row["incumbent_fps"] = _fps(recs, inc)["fps"]
+                row["incumbents"] = len(inc)
+        long = simulate_recording(ds, 0, "default", 0)
+        track(long, truth, start_frame=0)
+        cpu = np.median(
+            [track(long, long.truth.skeleton(), start_frame=0).cpu_time for _ in range(3)]
+        )
+        row["truth_fps_default_from_0"] = round(long.n_frames / cpu)
+        tracemalloc.start()
+        track(long, long.truth.skeleton(), start_frame=0)
+        row["track_peak_alloc_mb"] = round(tracemalloc.get_traced_memory()[1] / 2**20, 1)
+        tracemalloc.stop()
+        out[ds] = row
 
 
 def bench_loss(n_random: int = 500) -> dict:

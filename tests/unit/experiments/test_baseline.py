@@ -1,8 +1,9 @@
-"""experiments.baseline: another revision's tracker imported beside today's."""
+"""experiments.baseline: another revision's tracker imported beside today's, and run in a
+process of its own."""
 
 import pytest
 
-from experiments.baseline import baseline_track, rename_package
+from experiments.baseline import BaselineProcess, baseline_track, rename_package
 
 
 def test_every_reference_to_the_package_is_renamed_and_nothing_else():
@@ -33,3 +34,19 @@ def test_a_revision_s_tracker_imports_under_its_own_name(tmp_path):
 def test_an_unknown_revision_is_refused_by_name(tmp_path):
     with pytest.raises(ValueError, match="no-such-revision"):
         baseline_track("no-such-revision", cache=tmp_path)
+
+
+def test_the_baseline_process_tracks_as_that_revision_does(tmp_path):
+    # HEAD's tracker is today's (the suite runs on a clean checkout): the same loss, timed
+    # in the other process; its kernels compile there once (about a minute)
+    from tracker.synthetic.simulate import simulate_recording
+    from tracker.tracking.track import track
+
+    rec = simulate_recording("sheep", 0, "small", seed=0)
+    skeleton = rec.truth.skeleton()
+    with BaselineProcess("HEAD", cache=tmp_path) as base:
+        theirs = base(rec, skeleton)
+    ours = track(rec, skeleton)
+    assert theirs.loss == ours.loss
+    assert theirs.frames_tracked == ours.frames_tracked
+    assert theirs.cpu_time > 0
