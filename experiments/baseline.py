@@ -11,13 +11,17 @@ stays there, so a second run does not compile again. Its ``track`` must accept t
 
 For speed, the baseline tracks in a process of its own (:class:`BaselineProcess`), not
 beside today's tracker in one process. There, whichever copy's kernels are called second
-are slower: numba's fast dispatch matches each argument by a fingerprint of its structure,
-and the two copies' records (namedtuples of the same fields, of two classes) share their
-fingerprints, so every call of the second copy's kernels falls back to typing its
-arguments in Python (about 20 times the function calls of a track). Measured with today's
-tracker as its own baseline (HEAD, 10 male study tracks): 1.19x slower as the copy called
-second, in either order. :func:`baseline_track` (one process) still serves to compare
-outputs.
+are slower: numba's dispatcher finds an argument's type through a process-wide cache keyed
+by a fingerprint of the value, and a namedtuple's fingerprint holds its class's name and
+fields but not its module (numba's ``_typeof.c``). The two copies' records (``MarkerState``
+and the others, one class in each package) share fingerprints, the cache answers with the
+first copy's types, and every call of the second copy's kernels misses its compiled
+versions and types its arguments again in Python (20 times the function calls of a
+track). Measured with today's tracker as its own baseline (HEAD, 10 male study tracks in
+one process, today's called first): the baseline took 1.19x today's CPU time, 1.77x in
+the start fits; called first instead, the baseline made the 9,655 function calls per
+three tracks and today's the 203,863 (cProfile). :func:`baseline_track` (one process)
+still serves to compare outputs.
 """
 
 from __future__ import annotations
