@@ -31,6 +31,7 @@ __all__ = [
     "Significance",
     "TableI",
     "TableIRow",
+    "below_reference_test",
     "budget_grid",
     "curve_values",
     "holm",
@@ -143,6 +144,21 @@ def welch_test(a, b) -> float:
     if np.ptp(a) == 0 and np.ptp(b) == 0:
         return 1.0 if a[0] == b[0] else 0.0
     return float(sps.ttest_ind(a, b, equal_var=False).pvalue)
+
+
+def below_reference_test(a, reference: float) -> float:
+    """One-sided p-value that the runs' mean lies below a fixed ``reference`` loss (a
+    one-sample t-test: the first manual guess is one deterministic loss, not a sample).
+
+    NaNs are dropped. Fewer than 2 values, or no reference: NaN. Constant runs: 0.0 if
+    they lie below the reference, 1.0 if not (scipy would give NaN)."""
+    a = np.asarray(a, float).ravel()
+    a = a[~np.isnan(a)]
+    if a.size < 2 or reference is None or not np.isfinite(reference):
+        return float("nan")
+    if np.ptp(a) == 0:
+        return 0.0 if a[0] < reference else 1.0
+    return float(sps.ttest_1samp(a, reference, alternative="less").pvalue)
 
 
 def holm(pvalues) -> np.ndarray:
@@ -269,7 +285,9 @@ def mean_ranks(curves_by_optimizer: Mapping[str, Sequence[Curve]], grid) -> dict
 class TableIRow:
     """One dataset of Table I. ``tied[o]``: not significantly different from the best
     (underlined); the best itself is bold and not tied. ``pvalues[o]`` is Welch's p vs the
-    best (NaN for the best and for missing cells)."""
+    best (NaN for the best and for missing cells). ``below_manual[o]``: the one-sided p
+    that o's runs end below the first manual guess's loss (:func:`below_reference_test`;
+    NaN without a guess)."""
 
     dataset: str
     means: dict[str, float]
@@ -279,6 +297,7 @@ class TableIRow:
     tied: dict[str, bool]
     references: dict[str, float | None]
     n_recordings: int | None = None
+    below_manual: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -311,7 +330,9 @@ def mark_table(
     ``alpha``; also when p is NaN because a side has fewer than 2 runs: no evidence of a
     difference). ``optimizers`` fixes the column order (default: the paper's order, then
     the others); ``references[dataset][column]`` fills the single-number columns
-    (``gr.truth``, ``manual``), missing ones are None and print as "-".
+    (``gr.truth``, ``manual``), missing ones are None and print as "-". Where a row has a
+    manual guess, each optimizer's runs are also tested for ending below it
+    (``below_manual``; the paper's claim that the optimizers beat the guess).
     """
     names = (
         list(optimizers)
@@ -337,6 +358,8 @@ def mark_table(
             pvalues[o] = welch_test(samples[best], samples[o])
             tied[o] = not pvalues[o] < alpha
         ref = references.get(dataset, {})
+        manual = ref.get("manual")
+        below = {o: below_reference_test(samples[o], manual) for o in names}
         rows.append(
             TableIRow(
                 dataset=dataset,
@@ -347,6 +370,7 @@ def mark_table(
                 tied=tied,
                 references={c: ref.get(c) for c in reference_columns},
                 n_recordings=n_recordings.get(dataset),
+                below_manual=below,
             )
         )
     return TableI(rows, names, tuple(reference_columns), alpha)

@@ -60,11 +60,25 @@ def table1_caption(table: TableI) -> str:
     if "manual" in table.reference_columns:
         refs.append("manual: loss of the first manual guess")
     tail = f" {'; '.join(refs)}; {MISSING}: not available." if refs else ""
+    if _has_guess(table):
+        tail += (f" {DAGGER}: the runs end significantly below the first manual guess "
+                 f"(one-sided one-sample t-test, p < {table.alpha:g}).")  # fmt: skip
     return (
         "Mean loss at the budget (of the incumbent when the budget ran out, where Fig. 2 "
         f"ends) across {runs}; bold: best mean; underlined: not significantly "
         f"different from the best (unpaired Welch t-test, p = {table.alpha:g}).{tail}"
     )
+
+
+DAGGER = "†"
+
+
+def _has_guess(table: TableI) -> bool:
+    return any(r.references.get("manual") is not None for r in table.rows)
+
+
+def _beats_guess(table: TableI, row: TableIRow, optimizer: str) -> bool:
+    return row.below_manual.get(optimizer, float("nan")) < table.alpha
 
 
 def _decimals(table: TableI) -> int:
@@ -88,7 +102,7 @@ def _header(table: TableI) -> list[str]:
     return ["", "#record.", *(_label(o) for o in table.optimizers), *table.reference_columns]
 
 
-def _cells(table: TableI, row: TableIRow, bold, underline) -> list[str]:
+def _cells(table: TableI, row: TableIRow, bold, underline, dagger=DAGGER) -> list[str]:
     d = _decimals(table)
     out = [row.dataset, MISSING if row.n_recordings is None else str(row.n_recordings)]
     for o in table.optimizers:
@@ -97,6 +111,8 @@ def _cells(table: TableI, row: TableIRow, bold, underline) -> list[str]:
             text = bold(text)
         elif text != MISSING and row.tied[o]:
             text = underline(text)
+        if text != MISSING and _beats_guess(table, row, o):
+            text += dagger
         out.append(text)
     out += [_fmt(row.references.get(c), d) for c in table.reference_columns]
     return out
@@ -135,7 +151,8 @@ def table1_latex(table: TableI) -> str:
         r"\hline",
     ]
     for row in table.rows:
-        cells = _cells(table, row, lambda t: rf"\textbf{{{t}}}", lambda t: rf"\underline{{{t}}}")
+        cells = _cells(table, row, lambda t: rf"\textbf{{{t}}}", lambda t: rf"\underline{{{t}}}",
+                       r"$^\dagger$")  # fmt: skip
         cells[0] = _tex(cells[0])
         lines.append(" & ".join(cells) + r" \\")
     lines += [r"\hline", r"\end{tabular}", r"\end{table}"]
@@ -149,11 +166,13 @@ def _plain(value) -> str:
 
 
 def table1_csv(table: TableI) -> str:
-    """CSV of the plain numbers: means, references, the best, runs per cell and Welch's p
-    of every optimizer against the best (empty for the best itself and missing cells)."""
+    """CSV of the plain numbers: means, references, the best, runs per cell, Welch's p
+    of every optimizer against the best (empty for the best itself and missing cells) and
+    the one-sided p of ending below the manual guess (empty without one)."""
     opts = table.optimizers
     head = ["dataset", "n_recordings", *opts, *table.reference_columns, "best"]
     head += [f"n_runs_{o}" for o in opts] + [f"p_vs_best_{o}" for o in opts]
+    head += [f"p_below_manual_{o}" for o in opts]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(head)
@@ -165,6 +184,7 @@ def table1_csv(table: TableI) -> str:
             + [r.best or ""]
             + [str(r.n_runs[o]) for o in opts]
             + [_plain(r.pvalues[o]) for o in opts]
+            + [_plain(r.below_manual.get(o)) for o in opts]
         )
     return buf.getvalue()
 

@@ -215,11 +215,14 @@ def _bench_bodies(out, bodies, profile, n_box, study, base) -> None:
             simulate_recording(ds, i, profile, 0) for i in range(PROFILES[profile].recordings[ds])
         ]
         truth = recs[0].truth.skeleton()
-        track(recs[0], truth)  # warm-up: compilation
-        if base is not None:
-            base(recs[0], truth)
+        boxed = _box_skeletons(truth.template, n_box)
+        # warm-up: compilation, also of what only a bad skeleton reaches (restarts)
+        for warm in (truth, boxed[0]):
+            track(recs[0], warm)
+            if base is not None:
+                base(recs[0], warm)
         at_truth = _fps(recs, [truth] * (2 * len(recs)), base)
-        box = _fps(recs, _box_skeletons(truth.template, n_box), base)
+        box = _fps(recs, boxed, base)
         row = {
             "truth_fps": at_truth["fps"],
             "box_fps": box["fps"],

@@ -52,3 +52,28 @@ def test_table_orders_columns_like_the_paper_and_prints_missing_references_as_da
     assert "across 2 runs" in lines[0] and "Welch t-test, p = 0.05" in lines[0]
     csv_head = table1_csv(table).splitlines()[0].split(",")
     assert "p_vs_best_tpe" in csv_head and "n_recordings" in csv_head
+
+
+# ----- against the first manual guess --------------------------------------------------------
+def test_runs_ending_clearly_below_the_manual_guess_get_a_dagger_and_the_others_none():
+    guess = 0.0219
+    final = {"sheep": {"smac": 0.0185 + 0.001 * NOISE, "random": 0.0219 + 0.004 * NOISE}}
+    table = mark_table(final, references={"sheep": {"gr.truth": 0.0079, "manual": guess}})
+    row = table.rows[0]
+    assert row.below_manual["smac"] < 1e-6
+    assert row.below_manual["random"] == pytest.approx(0.5)  # mean on the guess
+    md = table1_markdown(table)
+    assert "**0.0185**†" in md and "0.0219†" not in md
+    assert "significantly below the first manual guess" in md.splitlines()[0]
+    assert r"0.0185}$^\dagger$" in table1_latex(table)
+    head, values = (line.split(",") for line in table1_csv(table).splitlines())
+    assert float(values[head.index("p_below_manual_smac")]) == row.below_manual["smac"]
+
+
+def test_the_guess_test_is_one_sided_and_absent_without_a_guess():
+    final = {"sheep": {"smac": 0.0250 + 0.001 * NOISE}, "male": {"smac": 0.007 + 0.001 * NOISE}}
+    refs = {"sheep": {"manual": 0.0219}, "male": {"gr.truth": 0.0036}}
+    sheep, male = mark_table(final, references=refs).rows
+    assert sheep.below_manual["smac"] > 0.99  # above the guess: no evidence of below
+    assert np.isnan(male.below_manual["smac"])
+    assert "†" not in table1_markdown(mark_table({"male": final["male"]}))
