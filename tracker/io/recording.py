@@ -127,6 +127,15 @@ class Recording:
         """Number of observations in each frame."""
         return np.diff(self.offsets)
 
+    def __getstate__(self) -> dict:
+        """Pickled without the cached :attr:`repeated_points`: an unpickled array comes back
+        writeable, which numba types apart from a read-only one, so a recording sent to
+        another process (a runner's worker, ``bench tracker --baseline``) would compile
+        the frame loop a second time; recomputed there, it is read-only again."""
+        state = dict(self.__dict__)
+        state.pop("repeated_points", None)
+        return state
+
     @cached_property
     def repeated_points(self) -> np.ndarray:
         """(N,) bool, read-only: True for a row that repeats an earlier row of its frame
