@@ -100,6 +100,7 @@ class BaselineResult:
 
 
 _worker_track = None
+_worker_recordings: dict[int, object] = {}
 
 
 def _start_worker(commit: str, home: str) -> None:
@@ -110,25 +111,33 @@ def _start_worker(commit: str, home: str) -> None:
     _worker_track = _import_track(commit, Path(home))
 
 
-def _track_in_worker(recording, skeleton) -> BaselineResult:
-    res = _worker_track(recording, skeleton)
+def _track_in_worker(key: int, recording, skeleton) -> BaselineResult:
+    if recording is not None:
+        _worker_recordings[key] = recording
+    res = _worker_track(_worker_recordings[key], skeleton)
     return BaselineResult(float(res.cpu_time), float(res.loss), int(res.frames_tracked))
 
 
 class BaselineProcess:
     """Revision ``rev``'s tracker in a spawned process of its own (one BLAS thread), called
     like ``track(recording, skeleton)``; returns a :class:`BaselineResult` whose CPU time
-    was measured there. One call at a time, so that it never runs beside today's. Use as a
-    context manager (the process ends with it)."""
+    was measured there. One call at a time, so that it never runs beside today's. Each
+    recording is sent once and kept there, as today's tracker keeps it in this process
+    (what a recording computes once, such as its repeated points, is then not counted on
+    every call). Use as a context manager (the process ends with it)."""
 
     def __init__(self, rev: str, cache: Path | None = None):
         self.commit, home = _export(rev, cache)
         spawn = multiprocessing.get_context("spawn")
         self._pool = ProcessPoolExecutor(1, mp_context=spawn, initializer=_start_worker,
                                          initargs=(self.commit, str(home)))  # fmt: skip
+        self._sent: dict[int, object] = {}  # id -> recording, held so the id stays its own
 
     def __call__(self, recording, skeleton) -> BaselineResult:
-        return self._pool.submit(_track_in_worker, recording, skeleton).result()
+        key = id(recording)
+        send = None if key in self._sent else recording
+        self._sent[key] = recording
+        return self._pool.submit(_track_in_worker, key, send, skeleton).result()
 
     def close(self) -> None:
         self._pool.shutdown()
