@@ -100,7 +100,7 @@ class BaselineResult:
 
 
 _worker_track = None
-_worker_recordings: dict[int, object] = {}
+_worker_objects: dict[int, object] = {}  # recordings and templates, sent once each
 
 
 def _start_worker(commit: str, home: str) -> None:
@@ -111,10 +111,14 @@ def _start_worker(commit: str, home: str) -> None:
     _worker_track = _import_track(commit, Path(home))
 
 
-def _track_in_worker(key: int, recording, skeleton) -> BaselineResult:
-    if recording is not None:
-        _worker_recordings[key] = recording
-    res = _worker_track(_worker_recordings[key], skeleton)
+def _track_in_worker(recording, template, lengths, widths) -> BaselineResult:
+    from tracker.body.template import Skeleton
+
+    for key, obj in (recording, template):
+        if obj is not None:
+            _worker_objects[key] = obj
+    skeleton = Skeleton(_worker_objects[template[0]], lengths, widths)
+    res = _worker_track(_worker_objects[recording[0]], skeleton)
     return BaselineResult(float(res.cpu_time), float(res.loss), int(res.frames_tracked))
 
 
@@ -122,22 +126,30 @@ class BaselineProcess:
     """Revision ``rev``'s tracker in a spawned process of its own (one BLAS thread), called
     like ``track(recording, skeleton)``; returns a :class:`BaselineResult` whose CPU time
     was measured there. One call at a time, so that it never runs beside today's. Each
-    recording is sent once and kept there, as today's tracker keeps it in this process
-    (what a recording computes once, such as its repeated points, is then not counted on
-    every call). Use as a context manager (the process ends with it)."""
+    recording and each template is sent once and kept there, as this process keeps them
+    for today's tracker: what they compute once (a recording's repeated points, a
+    template's arrays) is then not charged to the baseline on every call, and a skeleton
+    travels as its lengths and widths. Use as a context manager (the process ends with
+    it)."""
 
     def __init__(self, rev: str, cache: Path | None = None):
         self.commit, home = _export(rev, cache)
         spawn = multiprocessing.get_context("spawn")
         self._pool = ProcessPoolExecutor(1, mp_context=spawn, initializer=_start_worker,
                                          initargs=(self.commit, str(home)))  # fmt: skip
-        self._sent: dict[int, object] = {}  # id -> recording, held so the id stays its own
+        self._sent: dict[int, object] = {}  # id -> object, held so that the id stays its own
+
+    def _once(self, obj) -> tuple[int, object]:
+        """(key, obj) the first time obj is sent, (key, None) after."""
+        key = id(obj)
+        first = key not in self._sent
+        self._sent[key] = obj
+        return key, (obj if first else None)
 
     def __call__(self, recording, skeleton) -> BaselineResult:
-        key = id(recording)
-        send = None if key in self._sent else recording
-        self._sent[key] = recording
-        return self._pool.submit(_track_in_worker, key, send, skeleton).result()
+        job = (self._once(recording), self._once(skeleton.template), skeleton.lengths,
+               skeleton.widths)  # fmt: skip
+        return self._pool.submit(_track_in_worker, *job).result()
 
     def close(self) -> None:
         self._pool.shutdown()
