@@ -160,24 +160,18 @@ def _side_distance(z, a, b, width):
     return np.sqrt(over * over * den + radial * radial)
 
 
-@no_refcount
+@njit(cache=True)
 def nearest_side(z, start, end, widths):
     """Segment whose cylinder lies closest to z, the cylinder cut off at the bone's ends:
     past an end, the distance is to the rim. A point just below a knee lies on the
     shank's side and on the thigh's capsule cap alike; only the side tells them apart."""
-    best = 1e300
-    best_s = -1
-    for s in range(start.shape[0]):
-        e = _side_distance(z, start[s], end[s], widths[s])
-        if e < best:
-            best = e
-            best_s = s
-    return best_s
+    return nearest_marked_side(z, start, end, widths, np.ones(start.shape[0], dtype=np.int64))
 
 
 @no_refcount
 def nearest_marked_side(z, start, end, widths, limit):
-    """:func:`nearest_side` among the segments that carry markers (``limit`` > 0)."""
+    """The segment whose cylinder, cut off at the bone's ends, lies closest to z
+    (:func:`nearest_side`), among the segments that carry markers (``limit`` > 0)."""
     best = 1e300
     best_s = -1
     for s in range(start.shape[0]):

@@ -351,8 +351,8 @@ def reattach_by_side(points, offsets, identities, roots, quats, t0, t1, sk, mk, 
     capsule, whose caps overlap at the joint); a second of tracked poses does. Its offset
     becomes its mean position in that segment's frame over those frames when another
     marker held the segment there for ``min_seen`` observations; otherwise that frame was
-    never tracked (a bone with one marker, held by its prior while the marker sat on the
-    neighbour), a mean in it is meaningless, and the offset is the position in the last
+    never tracked (a bone whose markers all sat on the neighbour is held where the solve
+    left it), a mean in it is meaningless, and the offset is the position in the last
     frame instead, as for a neighbour move: its distance to the joint is right, and the
     solve turns the bone to it. Returns how many moved."""
     ns, cap, n_ids = start.shape[0], mk.ids.shape[0], mk.next_id[0]
